@@ -1,0 +1,203 @@
+"""catchthrow: catch a flying ball and throw it on to a target without stopping.
+
+Commands:
+  feasibility   the smallest fraction of rated joint speed that reaches the target
+  trial         one seeded catch-to-throw trial, with figures (and --html replay)
+  experiment    N seeded trials in parallel, crash-safe, resumable
+  report        Tables 3–5 and figures from a run directory
+
+Scenarios: --scenario_file F (a YAML file of named scenarios), --scenario_name
+N (default: the shipped `default`), --scenario_text 'YAML' (inline overrides).
+Bad input prints one line naming the key and the allowed range, exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+EXIT_BAD_INPUT = 2
+
+
+class BadInput(Exception):
+    pass
+
+
+def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario_file", help="YAML file of named scenarios (default: the shipped ones)")
+    p.add_argument("--scenario_name", help="scenario to use (default: default)")
+    p.add_argument("--scenario_text", help="inline YAML overrides, applied last")
+
+
+def _scenario(args, **overrides):
+    from catchthrow.config import ScenarioError, load_scenario
+
+    text = args.scenario_text or ""
+    extra = []
+    for section, fields in overrides.items():
+        body = ", ".join(f"{k}: {json.dumps(v)}" for k, v in fields.items() if v is not None)
+        if body:
+            extra.append(f"{section}: {{{body}}}")
+    try:
+        scenario = load_scenario(
+            scenario_file=args.scenario_file, scenario_name=args.scenario_name, scenario_text=text or None
+        )
+        for e in extra:
+            from catchthrow.config import _apply, validate
+
+            scenario = _apply(scenario, e, "command line")
+            validate(scenario)
+        return scenario
+    except ScenarioError as e:
+        raise BadInput(str(e)) from None
+
+
+def _seed(value: str) -> int:
+    try:
+        seed = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{value!r} is not an integer (allowed: 0 to 2**31-1)") from None
+    if not 0 <= seed < 2**31:
+        raise argparse.ArgumentTypeError(f"{seed} is out of range (allowed: 0 to 2**31-1)")
+    return seed
+
+
+def cmd_feasibility(args) -> int:
+    import numpy as np
+
+    from catchthrow.release import min_speed_release
+
+    scenario = _scenario(args)
+    target = scenario.target_position_m()
+    base = scenario.base_position_m()
+    best, solutions = min_speed_release(base, target, starts=args.starts, seed=scenario.random_seed)
+    distance = float(np.hypot(*(target[:2] - base[:2])))
+    print(f"scenario            {scenario.name}")
+    print(f"robot base          {base.round(3).tolist()} m")
+    print(f"target              {target.round(3).tolist()} m ({distance:.3f} m from the base, "
+          f"{scenario.target.distance_m:.2f} m from the {scenario.target.reference})")
+    if best is None:
+        print("feasible            no: no release state within the position limits lands on the target")
+        return 0
+    feasible = best.speed_fraction <= 1.0
+    print(f"min speed fraction  {best.speed_fraction * 100:.1f} % of rated joint speed "
+          f"(over {len(solutions)} converged starts of {args.starts})")
+    print(f"release height      {best.release_height_m:.3f} m")
+    print(f"release angle       {best.release_elevation_deg:.1f} deg above horizontal")
+    print(f"release speed       {best.release_speed_mps:.3f} m/s")
+    print(f"release point       {np.round(best.p_r_m, 3).tolist()} m")
+    print(f"landing error       {best.landing_error_m * 1000:.3f} mm (eq. 11)")
+    print(f"feasible            {'yes' if feasible else 'no: needs more than the rated joint speed'}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"scenario": scenario.name, "feasible": feasible, **best.to_dict()}, indent=2))
+    return 0
+
+
+def cmd_trial(args) -> int:
+    from catchthrow.config import dump_scenario
+    from catchthrow.trial_output import write_trial
+
+    scenario = _scenario(args, throw={"planner": args.planner, "order": args.order})
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise BadInput(f"--out: {out} exists and is not a directory")
+    record = write_trial(scenario, args.seed, out, html=args.html, graphviz=args.graphviz)
+    del dump_scenario
+    status = "success" if record["success"] else f"failed ({record['failure']['reason']}: {record['failure']['message']})"
+    print(f"trial seed {args.seed} on {scenario.name}: {status}")
+    if record.get("landing_error_m") is not None:
+        print(f"landing error {record['landing_error_m'] * 1000:.2f} mm; cycle time {record['cycle_time_s']:.3f} s; "
+              f"transition latency {record['transition_latency_s'] * 1000:.2f} ms")
+    print(f"wrote {out}/record.json, trace.npz, scenario.yaml and figures")
+    return 0
+
+
+def cmd_experiment(args) -> int:
+    from catchthrow.experiment import run_experiment
+
+    scenario = _scenario(args, throw={"planner": args.planner, "order": args.order})
+    if args.trials < 1 or args.trials > 100_000:
+        raise BadInput(f"--trials: {args.trials} is out of range (allowed: 1 to 100000)")
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
+    try:
+        run_experiment(scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=Path(args.out))
+    except KeyboardInterrupt:
+        print("interrupted: finished trials are saved; re-run the same command to resume", file=sys.stderr)
+        return 130
+    return 0
+
+
+def cmd_report(args) -> int:
+    from catchthrow.report import write_report
+
+    run = Path(args.run_dir)
+    if not (run / "trials.jsonl").is_file():
+        raise BadInput(f"run_dir: {run} has no trials.jsonl")
+    if args.vs and not (Path(args.vs) / "trials.jsonl").is_file():
+        raise BadInput(f"--vs: {args.vs} has no trials.jsonl")
+    path = write_report(run, vs=Path(args.vs) if args.vs else None)
+    print(f"wrote {path}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="catchthrow", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("feasibility", help="can any release state reach the scenario's target?")
+    _add_scenario_flags(p)
+    p.add_argument("--starts", type=int, default=40, help="optimiser starts (default 40)")
+    p.add_argument("--json", help="also write the result as JSON here")
+    p.set_defaults(func=cmd_feasibility)
+
+    p = sub.add_parser("trial", help="run one seeded trial and write its record, trace and figures")
+    _add_scenario_flags(p)
+    p.add_argument("--seed", type=_seed, default=300)
+    p.add_argument("--planner", choices=["uct"], default=None)
+    p.add_argument("--order", choices=["cubic", "quintic"], default=None)
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--html", action="store_true", help="also write replay.html (standalone Meshcat replay)")
+    p.add_argument("--graphviz", help="write the diagram's Graphviz source to this file")
+    p.set_defaults(func=cmd_trial)
+
+    p = sub.add_parser("experiment", help="run N seeded trials in parallel into RUN_DIR/trials.jsonl")
+    _add_scenario_flags(p)
+    p.add_argument("--planner", choices=["uct"], default=None)
+    p.add_argument("--order", choices=["cubic", "quintic"], default=None)
+    p.add_argument("--trials", type=int, default=150)
+    p.add_argument("--seed", type=_seed, default=300, help="first seed (trials use seed … seed+N-1)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--out", required=True, help="run directory")
+    p.set_defaults(func=cmd_experiment)
+
+    p = sub.add_parser("report", help="write report.md and figures for a run")
+    p.add_argument("run_dir")
+    p.add_argument("--vs", help="another run directory to compare on common seeds")
+    p.set_defaults(func=cmd_report)
+    return parser
+
+
+class _Parser(argparse.ArgumentParser):
+    pass
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # argparse already printed one line; bad input is 2
+        return int(e.code) if e.code is not None else 0
+    try:
+        return args.func(args)
+    except BadInput as e:
+        print(f"catchthrow {args.command}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("PYTHONUNBUFFERED", "1")
+    sys.exit(main())

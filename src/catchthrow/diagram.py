@@ -1,0 +1,118 @@
+"""Wires the catch-to-throw diagram (paper §4A): station, ball trajectory
+predictor, grasp selector, motion planner (FSM), inverse dynamics controller
+(kp = 300, ki = 1, kd = 20), gripper controller. The simulation monitor is a
+simulator callback (systems/monitor.py), as in the paper.
+
+The camera / point-cloud subsystem takes the predictor's place when
+`perception.mode` is `camera` (a later issue); `ground_truth` here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
+from pydrake.math import RigidTransform
+from pydrake.systems.controllers import InverseDynamicsController
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Saturation
+
+from catchthrow import kinematics, models
+from catchthrow.config import Scenario
+from catchthrow.limits import TORQUE_LIMIT_NM
+from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
+from catchthrow.systems.grasp_selector import GraspSelector
+from catchthrow.systems.gripper_controller import GripperController
+from catchthrow.systems.planner import MotionPlanner
+from catchthrow.systems.station import Station, add_station, parse_robot
+
+# The WSG 50 and ball as one payload on the flange, for the controller's model.
+GRIPPER_MASS_KG = 1.3
+
+
+@dataclass
+class CatchThrowDiagram:
+    diagram: Diagram
+    station: Station
+    predictor: GroundTruthBallPredictor
+    selector: GraspSelector
+    planner: MotionPlanner
+    controller: InverseDynamicsController
+
+
+def make_control_plant(scenario: Scenario):
+    """iiwa + a rigid payload (gripper + held ball) for inverse dynamics."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(time_step=0.0)
+    iiwa, _ = parse_robot(plant, scenario.robot.base_height_m, with_gripper=False)
+    payload = plant.AddRigidBody(
+        "payload",
+        iiwa,
+        SpatialInertia(
+            mass=GRIPPER_MASS_KG + scenario.ball.mass_kg,
+            p_PScm_E=np.array([0.0, 0.0, 0.0]),
+            G_SP_E=UnitInertia.SolidBox(0.146, 0.1, 0.054),
+        ),
+    )
+    # Payload centre roughly between the housing and the held ball, in G.
+    X_7G = models.gripper_mount_transform()
+    plant.WeldFrames(
+        plant.GetFrameByName(models.IIWA_FLANGE_LINK, iiwa),
+        payload.body_frame(),
+        X_7G @ RigidTransform([0.0, 0.01, 0.0]),
+    )
+    plant.Finalize()
+    return plant
+
+
+def build_diagram(scenario: Scenario, design, trial_seed: int) -> CatchThrowDiagram:
+    builder = DiagramBuilder()
+    station = add_station(builder, scenario)
+    plant = station.plant
+    dt = scenario.simulation.time_step_s
+
+    predictor = builder.AddNamedSystem(
+        "ball_trajectory_predictor", GroundTruthBallPredictor(delay_s=scenario.perception.delay_s, period_s=dt)
+    )
+    builder.Connect(plant.get_state_output_port(station.ball), predictor.GetInputPort("ball_state"))
+
+    selector = builder.AddNamedSystem(
+        "grasp_selector",
+        GraspSelector(
+            catch=scenario.catch, base_m=scenario.base_position_m(), q_ready_rad=design.q_ready_rad, trial_seed=trial_seed
+        ),
+    )
+    builder.Connect(predictor.GetOutputPort("prediction"), selector.GetInputPort("prediction"))
+
+    planner = builder.AddNamedSystem(
+        "motion_planner", MotionPlanner(scenario=scenario, design=design, q_ready_rad=design.q_ready_rad)
+    )
+    builder.Connect(predictor.GetOutputPort("prediction"), planner.GetInputPort("prediction"))
+    builder.Connect(selector.GetOutputPort("catch_plan"), planner.GetInputPort("catch_plan"))
+    builder.Connect(plant.get_state_output_port(station.iiwa), planner.GetInputPort("iiwa_state"))
+    builder.Connect(plant.get_state_output_port(station.ball), planner.GetInputPort("ball_state"))
+
+    c = scenario.controller
+    n = kinematics.NUM_JOINTS
+    controller = builder.AddNamedSystem(
+        "inverse_dynamics_controller",
+        InverseDynamicsController(
+            make_control_plant(scenario), np.full(n, c.kp), np.full(n, c.ki), np.full(n, c.kd), False
+        ),
+    )
+    builder.Connect(plant.get_state_output_port(station.iiwa), controller.get_input_port_estimated_state())
+    builder.Connect(planner.GetOutputPort("iiwa_desired_state"), controller.get_input_port_desired_state())
+    torque_limit = builder.AddNamedSystem("torque_limit", Saturation(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM))
+    builder.Connect(controller.get_output_port_control(), torque_limit.get_input_port())
+    builder.Connect(torque_limit.get_output_port(), plant.get_actuation_input_port(station.iiwa))
+
+    gripper = builder.AddNamedSystem("gripper_controller", GripperController())
+    builder.Connect(planner.GetOutputPort("desired_width"), gripper.GetInputPort("desired_width"))
+    builder.Connect(plant.get_state_output_port(station.wsg), gripper.GetInputPort("wsg_state"))
+    builder.Connect(gripper.GetOutputPort("wsg_force"), plant.get_actuation_input_port(station.wsg))
+
+    diagram = builder.Build()
+    diagram.set_name("catch_to_throw")
+    return CatchThrowDiagram(diagram, station, predictor, selector, planner, controller)

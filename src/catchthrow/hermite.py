@@ -1,0 +1,218 @@
+"""Piecewise Hermite joint trajectories: cubic (C¹, eqs. 3–9) and quintic (C²).
+
+A trajectory is given by knots (t_k, q_k, q̇_k) (and q̈_k for the quintic).
+Evaluation is vectorised over time and joints. No Drake here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def _as_knots(times_s, positions, velocities, accelerations=None):
+    t = np.asarray(times_s, dtype=float)
+    q = np.atleast_2d(np.asarray(positions, dtype=float))
+    qd = np.atleast_2d(np.asarray(velocities, dtype=float))
+    if t.ndim != 1 or len(t) < 2:
+        raise ValueError("need at least two knot times")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("knot times must be strictly increasing")
+    if q.shape != (len(t), q.shape[1]) or qd.shape != q.shape:
+        raise ValueError("positions and velocities must be (num_knots, num_joints)")
+    if accelerations is None:
+        qdd = None
+    else:
+        qdd = np.atleast_2d(np.asarray(accelerations, dtype=float))
+        if qdd.shape != q.shape:
+            raise ValueError("accelerations must be (num_knots, num_joints)")
+    return t, q, qd, qdd
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """Where and by how much a trajectory leaves a joint limit."""
+
+    kind: str  # "position" or "velocity" (or "acceleration")
+    joint: int  # 0-based joint index
+    segment: int  # 0-based segment index
+    t_s: float  # time of the worst excess
+    value: float  # the trajectory's value there (rad or rad/s)
+    limit: float  # the limit it exceeds (positive magnitude)
+    excess: float  # |value| - limit (> 0)
+
+    def describe(self) -> str:
+        unit = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²"}[self.kind]
+        return (
+            f"joint {self.joint + 1} {self.kind} {self.value:+.3f} {unit} exceeds "
+            f"±{self.limit:.3f} {unit} by {self.excess:.3f} {unit} at t = {self.t_s:.3f} s "
+            f"(segment {self.segment})"
+        )
+
+
+@dataclass(frozen=True)
+class _PiecewisePolynomial:
+    """Shared evaluation of a piecewise polynomial with per-segment coefficients.
+
+    coefficients[k, p, j] multiplies τ**p on segment k for joint j, with
+    τ = t - t_k in seconds (not normalised), so derivatives are direct.
+    """
+
+    times_s: np.ndarray
+    coefficients: np.ndarray = field(repr=False)
+
+    @property
+    def start_time_s(self) -> float:
+        return float(self.times_s[0])
+
+    @property
+    def end_time_s(self) -> float:
+        return float(self.times_s[-1])
+
+    @property
+    def num_joints(self) -> int:
+        return self.coefficients.shape[2]
+
+    def _segment_and_tau(self, t_s):
+        t = np.clip(np.asarray(t_s, dtype=float), self.times_s[0], self.times_s[-1])
+        k = np.clip(np.searchsorted(self.times_s, t, side="right") - 1, 0, len(self.times_s) - 2)
+        return k, t - self.times_s[k]
+
+    def _eval(self, t_s, derivative: int):
+        scalar = np.ndim(t_s) == 0
+        k, tau = self._segment_and_tau(np.atleast_1d(t_s))
+        c = self.coefficients[k]  # (N, P, J)
+        order = c.shape[1]
+        out = np.zeros((len(tau), c.shape[2]))
+        for p in range(derivative, order):
+            factor = np.prod(np.arange(p - derivative + 1, p + 1)) if derivative else 1.0
+            out += factor * c[:, p, :] * (tau ** (p - derivative))[:, None]
+        return out[0] if scalar else out
+
+    def position(self, t_s):
+        """q(t) in rad: shape (J,) for scalar t, (N, J) for an array."""
+        return self._eval(t_s, 0)
+
+    def velocity(self, t_s):
+        """q̇(t) in rad/s."""
+        return self._eval(t_s, 1)
+
+    def acceleration(self, t_s):
+        """q̈(t) in rad/s²."""
+        return self._eval(t_s, 2)
+
+    def _extremes(self, derivative: int):
+        """Candidate times of extremes of the given derivative, per segment."""
+        # Dense sampling plus the knots: exact enough for a limit check and
+        # order-agnostic. 200 samples per segment bounds the miss of a peak of
+        # a quintic on a 0.45 s segment to well under 1e-4 rad/s.
+        samples = []
+        for k in range(len(self.times_s) - 1):
+            samples.append(np.linspace(self.times_s[k], self.times_s[k + 1], 201))
+        return np.unique(np.concatenate(samples))
+
+    def limit_violations(
+        self,
+        position_limit_rad=None,
+        velocity_limit_radps=None,
+        acceleration_limit_radps2=None,
+        tolerance: float = 1e-9,
+    ) -> list[LimitViolation]:
+        """Every (kind, joint, segment) whose worst value exceeds its limit.
+
+        Limits are symmetric magnitudes (arrays of length J or None to skip).
+        """
+        violations = []
+        checks = [
+            ("position", position_limit_rad, 0),
+            ("velocity", velocity_limit_radps, 1),
+            ("acceleration", acceleration_limit_radps2, 2),
+        ]
+        t = self._extremes(0)
+        k_of_t, _ = self._segment_and_tau(t)
+        for kind, limit, derivative in checks:
+            if limit is None:
+                continue
+            limit = np.broadcast_to(np.asarray(limit, dtype=float), (self.num_joints,))
+            values = self._eval(t, derivative)
+            excess = np.abs(values) - limit[None, :]
+            for k in range(len(self.times_s) - 1):
+                in_segment = k_of_t == k
+                seg_excess = excess[in_segment]
+                for j in np.flatnonzero(seg_excess.max(axis=0) > tolerance):
+                    i = np.argmax(seg_excess[:, j])
+                    violations.append(
+                        LimitViolation(
+                            kind=kind,
+                            joint=int(j),
+                            segment=int(k),
+                            t_s=float(t[in_segment][i]),
+                            value=float(values[in_segment][i, j]),
+                            limit=float(limit[j]),
+                            excess=float(seg_excess[i, j]),
+                        )
+                    )
+        return violations
+
+    def peak_speed_ratio(self, velocity_limit_radps) -> float:
+        """max_t max_j |q̇_j(t)| / limit_j."""
+        t = self._extremes(1)
+        return float(np.max(np.abs(self.velocity(t)) / np.asarray(velocity_limit_radps)))
+
+
+class CubicHermiteTrajectory(_PiecewisePolynomial):
+    """Piecewise cubic Hermite of eqs. (3)–(9): C¹, interpolates q and q̇ at knots."""
+
+    def __init__(self, times_s, positions_rad, velocities_radps):
+        t, q, qd, _ = _as_knots(times_s, positions_rad, velocities_radps)
+        dt = np.diff(t)[:, None]
+        q0, q1, v0, v1 = q[:-1], q[1:], qd[:-1], qd[1:]
+        # Expanding eq. (5) with s = τ/Δt gives these power-basis coefficients.
+        c0 = q0
+        c1 = v0
+        c2 = (3 * (q1 - q0) / dt - 2 * v0 - v1) / dt
+        c3 = (2 * (q0 - q1) / dt + v0 + v1) / dt**2
+        super().__init__(times_s=t, coefficients=np.stack([c0, c1, c2, c3], axis=1))
+
+
+def hermite_basis(s):
+    """The cubic Hermite basis of eqs. (6)–(9): (h00, h10, h01, h11)."""
+    s = np.asarray(s, dtype=float)
+    return (
+        2 * s**3 - 3 * s**2 + 1,
+        s**3 - 2 * s**2 + s,
+        -2 * s**3 + 3 * s**2,
+        s**3 - s**2,
+    )
+
+
+class QuinticHermiteTrajectory(_PiecewisePolynomial):
+    """Piecewise quintic Hermite: C², interpolates q, q̇ and q̈ at knots.
+
+    Knot accelerations default to zero, which makes the acceleration
+    continuous through every knot (the paper's proposed fix for the spike at
+    t_r, §6.2B).
+    """
+
+    def __init__(self, times_s, positions_rad, velocities_radps, accelerations_radps2=None):
+        t, q, qd, qdd = _as_knots(times_s, positions_rad, velocities_radps, accelerations_radps2)
+        if qdd is None:
+            qdd = np.zeros_like(q)
+        T = np.diff(t)[:, None]
+        q0, q1, v0, v1, a0, a1 = q[:-1], q[1:], qd[:-1], qd[1:], qdd[:-1], qdd[1:]
+        c0, c1, c2 = q0, v0, a0 / 2
+        # Solve the 3x3 end conditions in closed form (standard quintic).
+        h = q1 - q0
+        c3 = (20 * h - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T**2) / (2 * T**3)
+        c4 = (-30 * h + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T**2) / (2 * T**4)
+        c5 = (12 * h - 6 * (v1 + v0) * T + (a1 - a0) * T**2) / (2 * T**5)
+        super().__init__(times_s=t, coefficients=np.stack([c0, c1, c2, c3, c4, c5], axis=1))
+
+
+TRAJECTORY_ORDERS = {"cubic": CubicHermiteTrajectory, "quintic": QuinticHermiteTrajectory}
+
+
+def make_trajectory(order: str, times_s, positions_rad, velocities_radps):
+    """Build the trajectory of the named order ("cubic" or "quintic")."""
+    return TRAJECTORY_ORDERS[order](times_s, positions_rad, velocities_radps)

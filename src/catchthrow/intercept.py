@@ -1,0 +1,186 @@
+"""Catch planning: where and when to meet the ball, and the motion there.
+
+Pure math. Given a predicted ball path (eq. 11 from an estimated state) and
+the arm's current planned state, pick an intercept time t_i on the path the
+arm can reach within its rated limits, solve IK for the ball point p_GB with
+the palm facing the oncoming ball, give the gripper a velocity that moves
+with the ball (a fraction of the ball's velocity, so q̇_c ≠ 0), and build the
+C¹ motion: current state → intercept state → follow-through to rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from catchthrow import ballistics, kinematics
+from catchthrow.hermite import CubicHermiteTrajectory
+from catchthrow.ik import min_norm_joint_velocity, solve_catch_ik
+from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+
+# Seed for the ready-posture IK: elbow up, hand out towards the launcher side.
+_READY_SEED_RAD = np.array([1.0, 0.5, 0.2, -1.3, 0.9, -1.5, 0.0])
+# The ready posture holds the ball point this far from the shoulder, on the
+# nominal ball path: inside the reach, away from full stretch.
+READY_SHOULDER_DISTANCE_M = 0.6
+
+SHOULDER_HEIGHT_M = 0.36
+# The ball point can be at most ~1.1 m from the shoulder; keep clear of full
+# stretch (singular) and of the robot's own body.
+MAX_REACH_M = 1.05
+MIN_REACH_M = 0.35
+MIN_HEIGHT_ABOVE_BASE_M = 0.15
+FOLLOW_THROUGH_S = 0.2
+
+
+@dataclass(frozen=True)
+class BallPrediction:
+    """A ballistic ball path: state (p0, v0) at time t0 (world frame)."""
+
+    t0_s: float
+    p0_m: np.ndarray
+    v0_mps: np.ndarray
+
+    def position(self, t_s):
+        return ballistics.position_at(self.p0_m, self.v0_mps, np.asarray(t_s) - self.t0_s)
+
+    def velocity(self, t_s):
+        return ballistics.velocity_at(self.v0_mps, np.asarray(t_s) - self.t0_s)
+
+
+@dataclass(frozen=True)
+class CatchPlan:
+    t_plan_s: float
+    t_intercept_s: float
+    q_intercept_rad: np.ndarray
+    qd_intercept_radps: np.ndarray
+    p_intercept_m: np.ndarray  # world
+    trajectory: CubicHermiteTrajectory
+    peak_speed_ratio: float
+
+
+@dataclass(frozen=True)
+class NoCatch:
+    reason: str  # "workspace_boundary" or "perception_latency"
+    message: str
+
+
+def reachable_times(prediction: BallPrediction, base_m, t_from_s: float, t_to_s: float, n: int = 400):
+    """Times in [t_from, t_to] at which the predicted ball is in the catch zone."""
+    t = np.linspace(t_from_s, t_to_s, n)
+    p = prediction.position(t) - np.asarray(base_m)[None, :]
+    shoulder = p - np.array([0.0, 0.0, SHOULDER_HEIGHT_M])
+    r = np.linalg.norm(shoulder, axis=1)
+    ok = (r <= MAX_REACH_M) & (r >= MIN_REACH_M) & (p[:, 2] >= MIN_HEIGHT_ABOVE_BASE_M) & (p[:, 0] > 0.2)
+    return t[ok]
+
+
+def ready_posture(prediction: BallPrediction, base_m) -> np.ndarray:
+    """Where the arm waits: ball point on the nominal path, palm facing the ball.
+
+    Derived from the scenario's nominal launch (not written by hand), so a
+    pedestal or a moved launcher moves the ready posture with it.
+    """
+    base_m = np.asarray(base_m, float)
+    t = np.linspace(prediction.t0_s, prediction.t0_s + 2.0, 2001)
+    p = prediction.position(t) - base_m[None, :]
+    r = np.linalg.norm(p - np.array([0.0, 0.0, SHOULDER_HEIGHT_M]), axis=1)
+    inside = np.flatnonzero(r <= READY_SHOULDER_DISTANCE_M)
+    i = inside[0] if inside.size else int(np.argmin(r))
+    v = prediction.velocity(t[i])
+    seed = _READY_SEED_RAD.copy()
+    seed[0] = np.arctan2(p[i, 1], p[i, 0])
+    ik = solve_catch_ik(p[i], -v / np.linalg.norm(v), seed, seed, max_iterations=400)
+    return ik.q_rad
+
+
+def _motion(t_now, q_now, qd_now, t_i, q_i, qd_i):
+    q_end = q_i + qd_i * FOLLOW_THROUGH_S / 2  # linear deceleration to rest
+    return CubicHermiteTrajectory(
+        [t_now, t_i, t_i + FOLLOW_THROUGH_S],
+        [q_now, q_i, q_end],
+        [qd_now, qd_i, np.zeros(7)],
+    )
+
+
+def plan_catch(
+    prediction: BallPrediction,
+    *,
+    t_now_s: float,
+    q_now_rad: np.ndarray,
+    qd_now_radps: np.ndarray,
+    base_m: np.ndarray,
+    ee_velocity_fraction: float,
+    min_lead_s: float,
+    speed_fraction_max: float,
+    intercept_samples: int,
+    rng: np.random.Generator,
+    q_ready_rad: np.ndarray,
+    horizon_s: float = 2.0,
+) -> CatchPlan | NoCatch:
+    """Best reachable intercept from the current planned arm state.
+
+    The score is the catch motion's peak joint-speed ratio (lower is
+    gentler), plus a small pull towards the ready posture so intercepts stay
+    in the zone the throw is planned from.
+    """
+    base_m = np.asarray(base_m, float)
+    in_zone = reachable_times(prediction, base_m, t_now_s, t_now_s + horizon_s)
+    if in_zone.size == 0:
+        return NoCatch("workspace_boundary", "the predicted ball path never enters the catch zone")
+    t_lo = max(in_zone[0], t_now_s + min_lead_s)
+    t_hi = in_zone[-1]
+    if t_lo > t_hi:
+        return NoCatch(
+            "perception_latency",
+            f"the ball leaves the catch zone at t = {t_hi:.3f} s, before the earliest reachable intercept "
+            f"t = {t_lo:.3f} s (planning at t = {t_now_s:.3f} s)",
+        )
+    candidates = np.linspace(t_lo, t_hi, intercept_samples)
+    best: CatchPlan | None = None
+    best_score = np.inf
+    worst_reason = "workspace_boundary"
+    prev_q = np.asarray(q_ready_rad, float)
+    for t_i in candidates:
+        p_world = prediction.position(t_i)
+        v_ball = prediction.velocity(t_i)
+        approach = -v_ball / np.linalg.norm(v_ball)
+        ik = solve_catch_ik(p_world - base_m, approach, prev_q, q_ready_rad, max_iterations=60)
+        if not ik.converged:
+            # One seeded restart near the ready posture.
+            q_try = q_ready_rad + rng.normal(scale=0.3, size=7)
+            ik = solve_catch_ik(p_world - base_m, approach, q_try, q_ready_rad, max_iterations=100)
+            if not ik.converged:
+                continue
+        prev_q = ik.q_rad
+        qd_i = min_norm_joint_velocity(ik.q_rad, ee_velocity_fraction * v_ball)
+        if np.any(np.abs(qd_i) > speed_fraction_max * VELOCITY_LIMIT_RADPS):
+            continue
+        traj = _motion(t_now_s, q_now_rad, qd_now_radps, t_i, ik.q_rad, qd_i)
+        violations = traj.limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS)
+        if violations:
+            worst_reason = "perception_latency"  # reachable in space, not in time
+            continue
+        ratio = traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
+        score = ratio + 0.05 * float(np.linalg.norm((ik.q_rad - q_ready_rad) / VELOCITY_LIMIT_RADPS))
+        if score < best_score:
+            best_score = score
+            best = CatchPlan(
+                t_plan_s=t_now_s,
+                t_intercept_s=float(t_i),
+                q_intercept_rad=ik.q_rad,
+                qd_intercept_radps=qd_i,
+                p_intercept_m=p_world,
+                trajectory=traj,
+                peak_speed_ratio=ratio,
+            )
+    if best is None:
+        if worst_reason == "perception_latency":
+            return NoCatch(
+                "perception_latency",
+                f"every intercept in the catch zone needs more than {speed_fraction_max:.0%} of rated joint "
+                f"speed from the state at t = {t_now_s:.3f} s",
+            )
+        return NoCatch("workspace_boundary", "no intercept on the predicted path has an IK solution in the limits")
+    return best

@@ -1,0 +1,59 @@
+"""Offline Drake model files for catchthrow and helpers to load them.
+
+The files in this directory form the ROS-style package ``catchthrow_models``
+(see ``package.xml``); register it with a Drake parser's package map and load
+models by ``package://`` URL::
+
+    parser = Parser(plant)
+    register_package(parser.package_map())
+    (iiwa,) = parser.AddModelsFromUrl(IIWA14_URL)
+
+* ``iiwa14.urdf``: KUKA LBR iiwa 14 R820 generated from the MDH table in
+  `catchthrow.kinematics` (link frame ``iiwa_link_i`` is MDH frame i), with
+  Drake's published inertial parameters re-expressed in those frames.
+* ``wsg50.sdf``: Schunk WSG 50; the ``wsg_body`` frame is the gripper frame G
+  (weld it to ``iiwa_link_7`` with `gripper_mount_transform()`).
+* ``tennis_ball.sdf``: free body ``ball``.
+
+Only primitive geometry is used, so nothing is fetched from the network.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from catchthrow import kinematics
+
+MODELS_DIR = Path(__file__).resolve().parent
+PACKAGE_NAME = "catchthrow_models"
+
+IIWA14_URL = f"package://{PACKAGE_NAME}/iiwa14.urdf"
+WSG50_URL = f"package://{PACKAGE_NAME}/wsg50.sdf"
+BALL_URL = f"package://{PACKAGE_NAME}/tennis_ball.sdf"
+
+IIWA_MODEL_NAME = "iiwa14"
+WSG_MODEL_NAME = "wsg50"
+BALL_MODEL_NAME = "tennis_ball"
+
+IIWA_BASE_LINK = "iiwa_link_0"
+IIWA_FLANGE_LINK = "iiwa_link_7"
+IIWA_JOINT_NAMES = tuple(f"iiwa_joint_{i}" for i in range(1, kinematics.NUM_JOINTS + 1))
+WSG_BODY = "wsg_body"
+WSG_FINGER_JOINT_NAMES = ("left_finger_sliding_joint", "right_finger_sliding_joint")
+BALL_BODY = "ball"
+BALL_RADIUS_M = 0.035
+BALL_MASS_KG = 0.058
+
+
+def register_package(package_map) -> None:
+    """Add ``catchthrow_models`` to a pydrake ``PackageMap`` (idempotent)."""
+    if package_map.Contains(PACKAGE_NAME):
+        return
+    package_map.AddPackageXml(str(MODELS_DIR / "package.xml"))
+
+
+def gripper_mount_transform():
+    """X_7G, the gripper frame in the flange frame, as a pydrake RigidTransform."""
+    from pydrake.math import RigidTransform
+
+    return RigidTransform(kinematics.GRIPPER_MOUNT)

@@ -1,0 +1,299 @@
+"""Release-state planning: which (q_r, q̇_r) lands the ball on a target.
+
+Pure math (numpy/scipy, no Drake systems). The ball leaves the gripper at
+p_r = FK(q_r) p_GB with v_0 = J_v(q_r) q̇_r (eq. 10) and flies by eq. (11).
+
+Two problems:
+- `min_speed_release`: the smallest fraction of rated joint speed with which
+  ANY release state lands on the target (the `feasibility` command);
+- `plan_fixed_release`: the paper's offline (q_r, q̇_r, q_f, q̇_f) for `uct`,
+  chosen so that the throw from a nominal catch state is as gentle as it can
+  be, within `speed_fraction_max` of rated speed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from catchthrow import ballistics, kinematics
+from catchthrow.hermite import CubicHermiteTrajectory
+from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+
+# Joint-position margin kept from the hard stops by any planned release state.
+POSITION_MARGIN_RAD = np.deg2rad(5.0)
+
+
+@dataclass(frozen=True)
+class ReleaseState:
+    """A release state and what it does (world frame, SI units)."""
+
+    q_r_rad: list[float]
+    qd_r_radps: list[float]
+    p_r_m: list[float]  # ball centre at release
+    v0_mps: list[float]  # eq. (10)
+    landing_m: list[float]  # eq. (11) on the target plane
+    flight_time_s: float
+    speed_fraction: float  # max_j |q̇_r,j| / rated_j
+    landing_error_m: float
+
+    @property
+    def release_height_m(self) -> float:
+        return self.p_r_m[2]
+
+    @property
+    def release_speed_mps(self) -> float:
+        return float(np.linalg.norm(self.v0_mps))
+
+    @property
+    def release_elevation_deg(self) -> float:
+        v = np.asarray(self.v0_mps)
+        return float(np.degrees(np.arctan2(v[2], np.hypot(v[0], v[1]))))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def release_state(q_r, qd_r, base_m, target_m) -> ReleaseState:
+    """Evaluate a release state against a target (world frame)."""
+    q_r, qd_r = np.asarray(q_r, float), np.asarray(qd_r, float)
+    p_r = kinematics.point_position(q_r) + base_m
+    v0 = kinematics.point_velocity(q_r, qd_r)
+    land, tof = ballistics.landing(p_r, v0, float(target_m[2]))
+    error = float(np.hypot(*(land[:2] - np.asarray(target_m)[:2]))) if np.isfinite(tof) else float("inf")
+    return ReleaseState(
+        q_r_rad=q_r.tolist(),
+        qd_r_radps=qd_r.tolist(),
+        p_r_m=p_r.tolist(),
+        v0_mps=v0.tolist(),
+        landing_m=land.tolist(),
+        flight_time_s=float(tof),
+        speed_fraction=float(np.max(np.abs(qd_r) / VELOCITY_LIMIT_RADPS)),
+        landing_error_m=error,
+    )
+
+
+def _landing_residual(q, qd, base_m, target_m):
+    """Horizontal landing miss (2,), smooth where the ball reaches the plane."""
+    p_r = kinematics.point_position(q) + base_m
+    v0 = kinematics.point_velocity(q, qd)
+    g = -ballistics.GRAVITY_MPS2[2]
+    dz = p_r[2] - target_m[2]
+    disc = max(v0[2] ** 2 + 2 * g * dz, 1e-9)
+    tof = (v0[2] + np.sqrt(disc)) / g
+    return p_r[:2] + v0[:2] * tof - target_m[:2]
+
+
+def _position_bounds():
+    lim = POSITION_LIMIT_RAD - POSITION_MARGIN_RAD
+    return [(-x, x) for x in lim]
+
+
+def _initial_guess(q, base_m, target_m, rng_angle):
+    """q̇ for a start q: the lowest-speed ballistic velocity mapped through J⁺."""
+    p_r = kinematics.point_position(q) + base_m
+    best = None
+    for elevation in rng_angle:
+        v0, _ = ballistics.velocity_for_target_at_angle(p_r, target_m, elevation)
+        if not np.all(np.isfinite(v0)):
+            continue
+        if best is None or np.linalg.norm(v0) < np.linalg.norm(best):
+            best = v0
+    if best is None:
+        return None
+    J = kinematics.translational_jacobian(q)
+    W = np.diag(VELOCITY_LIMIT_RADPS**2)  # weighted least norm in q̇/limit
+    qd = W @ J.T @ np.linalg.solve(J @ W @ J.T + 1e-9 * np.eye(3), best)
+    return qd
+
+
+def min_speed_release(
+    base_m,
+    target_m,
+    *,
+    min_release_height_m: float = 0.3,
+    starts: int = 40,
+    seed: int = 0,
+) -> tuple[ReleaseState | None, list[ReleaseState]]:
+    """Smallest fraction s of rated joint speed that lands on the target.
+
+    Optimises over release configuration q_r and joint velocity q̇_r:
+    min s  s.t.  |q̇_r,j| ≤ s q̇max_j,  landing(q_r, q̇_r) = target,
+    release height ≥ min_release_height_m above the target plane, q_r within
+    the position limits less a 5° margin. Multi-start SLSQP from seeded
+    random configurations. Returns (best or None, all converged solutions).
+    """
+    base_m, target_m = np.asarray(base_m, float), np.asarray(target_m, float)
+    rng = np.random.default_rng(seed)
+    bounds = _position_bounds() + [(-1.5, 1.5)] * 7 + [(0.0, 1.5)]
+    angles = np.deg2rad(np.linspace(-10, 70, 17))
+    solutions = []
+
+    def objective(x):
+        return x[14]
+
+    def objective_grad(x):
+        g = np.zeros_like(x)
+        g[14] = 1.0
+        return g
+
+    def eq(x):
+        return _landing_residual(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, base_m, target_m)
+
+    def ineq(x):
+        u, s = x[7:14], x[14]
+        height = kinematics.point_position(x[:7])[2] + base_m[2] - target_m[2]
+        return np.concatenate([s - u, s + u, [height - min_release_height_m]])
+
+    for _ in range(starts):
+        lim = POSITION_LIMIT_RAD - POSITION_MARGIN_RAD
+        q0 = rng.uniform(-lim, lim)
+        # Face the target with joint 1 so most starts are useful.
+        q0[0] = np.clip(np.arctan2(target_m[1] - base_m[1], target_m[0] - base_m[0]), -lim[0], lim[0])
+        qd0 = _initial_guess(q0, base_m, target_m, angles)
+        if qd0 is None:
+            continue
+        u0 = qd0 / VELOCITY_LIMIT_RADPS
+        x0 = np.concatenate([q0, np.clip(u0, -1.5, 1.5), [min(np.max(np.abs(u0)), 1.5)]])
+        res = minimize(
+            objective,
+            x0,
+            jac=objective_grad,
+            method="SLSQP",
+            bounds=bounds,
+            constraints=[{"type": "eq", "fun": eq}, {"type": "ineq", "fun": ineq}],
+            options={"maxiter": 300, "ftol": 1e-10},
+        )
+        x = res.x
+        if np.max(np.abs(eq(x))) > 1e-6 or np.min(ineq(x)) < -1e-7:
+            continue
+        solutions.append(release_state(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, base_m, target_m))
+    if not solutions:
+        return None, []
+    best = min(solutions, key=lambda r: r.speed_fraction)
+    return best, solutions
+
+
+@dataclass(frozen=True)
+class FixedRelease:
+    """The paper's offline throw knots for `uct` (times relative to t_c)."""
+
+    release: ReleaseState
+    q_f_rad: list[float]
+    qd_f_radps: list[float]
+    release_offset_s: float
+    final_offset_s: float
+    nominal_throw_speed_ratio: float  # worst peak over the design catch states
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["release"] = self.release.to_dict()
+        return d
+
+    @staticmethod
+    def from_dict(d: dict) -> "FixedRelease":
+        d = dict(d)
+        d["release"] = ReleaseState(**d["release"])
+        return FixedRelease(**d)
+
+
+def final_state(q_r, qd_r, tail_s: float):
+    """(q_f, q̇_f): rest after a linear velocity ramp-down over tail_s."""
+    q_r, qd_r = np.asarray(q_r, float), np.asarray(qd_r, float)
+    return q_r + qd_r * tail_s / 2, np.zeros_like(q_r)
+
+
+def throw_trajectory(order_cls, t_c, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s):
+    """The throw of eqs. (3)–(9): (t_c, q_c, q̇_c) → (t_r, q_r, q̇_r) → (t_f, q_f, 0)."""
+    q_f, qd_f = final_state(q_r, qd_r, final_offset_s - release_offset_s)
+    return order_cls(
+        [t_c, t_c + release_offset_s, t_c + final_offset_s],
+        [q_c, q_r, q_f],
+        [qd_c, qd_r, qd_f],
+    )
+
+
+def plan_fixed_release(
+    base_m,
+    target_m,
+    catch_states: list[tuple[np.ndarray, np.ndarray]],
+    *,
+    release_offset_s: float,
+    final_offset_s: float,
+    speed_fraction_max: float,
+    min_release_height_m: float = 0.3,
+    starts: int = 12,
+    seed: int = 0,
+) -> FixedRelease | None:
+    """Offline (q_r, q̇_r): lands on the target, and the cubic throws from the
+    design catch states (q_c, q̇_c) are as gentle as possible.
+
+    min s  s.t. every design throw's |q̇_j(t)| ≤ s q̇max_j (sampled), positions
+    within limits less 5°, |q̇_r,j| ≤ speed_fraction_max q̇max_j, landing =
+    target, release height ≥ min_release_height_m. SLSQP, multi-start
+    from the catch states themselves and seeded perturbations of them.
+    """
+    base_m, target_m = np.asarray(base_m, float), np.asarray(target_m, float)
+    rng = np.random.default_rng(seed)
+    tail = final_offset_s - release_offset_s
+    tau = np.concatenate([np.linspace(0, release_offset_s, 24), release_offset_s + np.linspace(0, tail, 8)[1:]])
+    lim_q = POSITION_LIMIT_RAD - POSITION_MARGIN_RAD
+
+    def throws(x):
+        q_r, qd_r = x[:7], x[7:14] * VELOCITY_LIMIT_RADPS
+        for q_c, qd_c in catch_states:
+            yield throw_trajectory(CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
+
+    def ineq(x):
+        s = x[14]
+        parts = [[kinematics.point_position(x[:7])[2] + base_m[2] - target_m[2] - min_release_height_m]]
+        for tr in throws(x):
+            v = tr.velocity(tau) / VELOCITY_LIMIT_RADPS
+            p = tr.position(tau) / lim_q
+            parts += [(s - v).ravel(), (s + v).ravel(), (1 - p).ravel(), (1 + p).ravel()]
+        return np.concatenate(parts)
+
+    def eq(x):
+        return _landing_residual(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, base_m, target_m)
+
+    f = speed_fraction_max
+    bounds = [(-x, x) for x in lim_q] + [(-f, f)] * 7 + [(0.0, 3.0)]
+    best = None
+    angles = np.deg2rad(np.linspace(-10, 70, 17))
+    for k in range(starts):
+        q_c, qd_c = catch_states[k % len(catch_states)]
+        q0 = np.clip(q_c + (rng.normal(scale=0.4, size=7) if k >= len(catch_states) else 0), -lim_q, lim_q)
+        qd0 = _initial_guess(q0, base_m, target_m, angles)
+        if qd0 is None:
+            continue
+        u0 = np.clip(qd0 / VELOCITY_LIMIT_RADPS, -f, f)
+        x0 = np.concatenate([q0, u0, [1.0]])
+        res = minimize(
+            lambda x: x[14],
+            x0,
+            jac=lambda x: np.eye(15)[14],
+            method="SLSQP",
+            bounds=bounds,
+            constraints=[{"type": "eq", "fun": eq}, {"type": "ineq", "fun": ineq}],
+            options={"maxiter": 200, "ftol": 1e-9},
+        )
+        x = res.x
+        if np.max(np.abs(eq(x))) > 1e-7 or np.min(ineq(x)) < -1e-6:
+            continue
+        if best is None or x[14] < best[14]:
+            best = x
+    if best is None:
+        return None
+    q_r, qd_r = best[:7], best[7:14] * VELOCITY_LIMIT_RADPS
+    q_f, qd_f = final_state(q_r, qd_r, tail)
+    peak = max(tr.peak_speed_ratio(VELOCITY_LIMIT_RADPS) for tr in throws(best))
+    return FixedRelease(
+        release=release_state(q_r, qd_r, base_m, target_m),
+        q_f_rad=q_f.tolist(),
+        qd_f_radps=qd_f.tolist(),
+        release_offset_s=release_offset_s,
+        final_offset_s=final_offset_s,
+        nominal_throw_speed_ratio=float(peak),
+    )

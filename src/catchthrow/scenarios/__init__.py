@@ -1,0 +1,1 @@
+"""Named scenarios shipped with catchthrow (scenarios.yaml)."""

@@ -1,0 +1,1 @@
+"""Drake LeafSystems of the catch-to-throw diagram, one concern per file."""

@@ -1,0 +1,50 @@
+"""Ball trajectory predictor (ground-truth perception).
+
+Publishes a ballistic prediction of the ball path from the TRUE ball state,
+delivered `delay_s` late (the perception latency). The camera pipeline of a
+later issue replaces the source, not the port: output `prediction` is a
+`BallPrediction` (or None before the first detection).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from catchthrow.intercept import BallPrediction
+
+
+class GroundTruthBallPredictor(LeafSystem):
+    """Input `ball_state` (free-body [quat wxyz, p, ω, v], 13); output `prediction`."""
+
+    def __init__(self, *, delay_s: float, period_s: float):
+        super().__init__()
+        self._delay_s = delay_s
+        self._ball_state = self.DeclareVectorInputPort("ball_state", BasicVector(13))
+        # Abstract state: tuple of (t, p, v) samples not yet delivered, plus the
+        # latest delivered one.
+        self._samples = self.DeclareAbstractState(AbstractValue.Make(((), None)))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
+        self._prediction = self.DeclareAbstractOutputPort(
+            "prediction", lambda: AbstractValue.Make(None), self._calc_prediction
+        )
+
+    def _update(self, context, state):
+        pending, delivered = context.get_abstract_state(self._samples).get_value()
+        x = self._ball_state.Eval(context)
+        t = context.get_time()
+        pending = pending + ((t, np.array(x[4:7]), np.array(x[10:13])),)
+        ready = [s for s in pending if s[0] <= t - self._delay_s + 1e-9]
+        if ready:
+            delivered = ready[-1]
+            pending = tuple(s for s in pending if s[0] > delivered[0])
+        state.get_mutable_abstract_state(self._samples).set_value((pending, delivered))
+
+    def _calc_prediction(self, context, output):
+        _, delivered = context.get_abstract_state(self._samples).get_value()
+        if delivered is None:
+            output.set_value(None)
+            return
+        t0, p0, v0 = delivered
+        output.set_value(BallPrediction(t0_s=t0, p0_m=p0, v0_mps=v0))

@@ -1,0 +1,88 @@
+"""Grasp selector: picks the intercept on the predicted ball path and the
+catch motion to it (seeded; paper §4A: seed 300).
+
+Re-plans every `replan_period_s` while the prediction moves the intercept by
+more than a few millimetres, from the current planned arm state (so the
+reference stays C¹), and stops re-planning `commit_before_intercept_s` before
+the intercept. Output `catch_plan`: a `CatchPlan`, a `NoCatch` (with its
+reason) or None before the first prediction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem
+
+from catchthrow.config import Catch
+from catchthrow.intercept import CatchPlan, NoCatch, plan_catch
+
+REPLAN_SHIFT_M = 0.005
+
+
+@dataclass(frozen=True)
+class SelectorState:
+    plan: CatchPlan | NoCatch | None = None
+    calls: int = 0
+    first_prediction_t_s: float | None = None
+
+
+class GraspSelector(LeafSystem):
+    def __init__(self, *, catch: Catch, base_m, q_ready_rad, trial_seed: int):
+        super().__init__()
+        self._cfg = catch
+        self._base_m = np.asarray(base_m, float)
+        self._q_ready = np.asarray(q_ready_rad, float)
+        self._trial_seed = int(trial_seed)
+        self._prediction = self.DeclareAbstractInputPort("prediction", AbstractValue.Make(None))
+        self._state = self.DeclareAbstractState(AbstractValue.Make(SelectorState()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(catch.replan_period_s, 0.0, self._update)
+        self.DeclareAbstractOutputPort("catch_plan", lambda: AbstractValue.Make(None), self._calc_plan)
+
+    def _update(self, context, state):
+        s: SelectorState = context.get_abstract_state(self._state).get_value()
+        prediction = self._prediction.Eval(context)
+        if prediction is None:
+            return
+        t = context.get_time()
+        if s.first_prediction_t_s is None:
+            s = SelectorState(plan=s.plan, calls=s.calls, first_prediction_t_s=t)
+        plan = s.plan
+        if isinstance(plan, NoCatch):
+            return
+        if isinstance(plan, CatchPlan):
+            if t >= plan.t_intercept_s - self._cfg.commit_before_intercept_s:
+                return  # committed
+            shift = np.linalg.norm(prediction.position(plan.t_intercept_s) - plan.p_intercept_m)
+            if shift < REPLAN_SHIFT_M:
+                return
+            q_now, qd_now = plan.trajectory.position(t), plan.trajectory.velocity(t)
+        else:
+            q_now, qd_now = self._q_ready, np.zeros(7)
+        rng = np.random.default_rng([self._cfg.selector_seed, self._trial_seed, s.calls])
+        new = plan_catch(
+            prediction,
+            t_now_s=t,
+            q_now_rad=q_now,
+            qd_now_radps=qd_now,
+            base_m=self._base_m,
+            ee_velocity_fraction=self._cfg.ee_velocity_fraction,
+            min_lead_s=self._cfg.min_lead_s,
+            speed_fraction_max=self._cfg.speed_fraction_max,
+            intercept_samples=self._cfg.intercept_samples,
+            rng=rng,
+            q_ready_rad=self._q_ready,
+        )
+        if isinstance(new, NoCatch) and isinstance(plan, CatchPlan):
+            new = plan  # keep the plan we have rather than give up
+        state.get_mutable_abstract_state(self._state).set_value(
+            SelectorState(plan=new, calls=s.calls + 1, first_prediction_t_s=s.first_prediction_t_s)
+        )
+
+    def _calc_plan(self, context, output):
+        output.set_value(context.get_abstract_state(self._state).get_value().plan)
+
+    def selector_state(self, context) -> SelectorState:
+        return context.get_abstract_state(self._state).get_value()

@@ -1,0 +1,141 @@
+"""Motion planner: holds the FSM (fsm.py) and the trajectory in force.
+
+A periodic unrestricted update does the transitions; the output ports only
+evaluate what the state holds (the MIT manipulation `Planner` pattern).
+
+Inputs: `prediction`, `catch_plan`, `iiwa_state` (14, measured), `ball_state`
+(13, the ball body's state: the contact check of eq. 1).
+Outputs: `iiwa_desired_state` (14), `desired_width` (1, m), `fsm` (FsmState).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from catchthrow import kinematics
+from catchthrow.config import Scenario
+from catchthrow.fsm import FsmState, Mode
+from catchthrow.intercept import CatchPlan, NoCatch
+from catchthrow.throw_planning import ThrowRejected, plan_throw
+
+# A ball that has not been caught this long after the planned intercept is gone.
+MISS_GRACE_S = 0.08
+
+
+class MotionPlanner(LeafSystem):
+    def __init__(self, *, scenario: Scenario, design, q_ready_rad):
+        super().__init__()
+        self._scenario = scenario
+        self._design = design
+        self._q_ready = np.asarray(q_ready_rad, float)
+        self._base_m = scenario.base_position_m()
+        self._prediction = self.DeclareAbstractInputPort("prediction", AbstractValue.Make(None))
+        self._catch_plan = self.DeclareAbstractInputPort("catch_plan", AbstractValue.Make(None))
+        self._iiwa_state = self.DeclareVectorInputPort("iiwa_state", BasicVector(14))
+        self._ball_state = self.DeclareVectorInputPort("ball_state", BasicVector(13))
+        self._fsm = self.DeclareAbstractState(AbstractValue.Make(FsmState()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(scenario.simulation.time_step_s, 0.0, self._update)
+        self.DeclareVectorOutputPort("iiwa_desired_state", BasicVector(14), self._calc_desired)
+        self.DeclareVectorOutputPort("desired_width", BasicVector(1), self._calc_width)
+        self.DeclareAbstractOutputPort("fsm", lambda: AbstractValue.Make(FsmState()), self._calc_fsm)
+
+    # --- transitions -----------------------------------------------------
+    def _update(self, context, state):
+        fsm: FsmState = context.get_abstract_state(self._fsm).get_value()
+        new = self._step(context, fsm)
+        if new is not fsm:
+            state.get_mutable_abstract_state(self._fsm).set_value(new)
+
+    def _step(self, context, fsm: FsmState) -> FsmState:
+        t = context.get_time()
+        if fsm.mode == Mode.IDLE:
+            if self._prediction.Eval(context) is not None:
+                return fsm.enter(Mode.PRE_GRASP, t, t_detect_s=t)
+            return fsm
+        if fsm.mode == Mode.PRE_GRASP:
+            return self._pre_grasp(context, fsm, t)
+        if fsm.mode == Mode.GRASP_SUCCESS and t >= fsm.throw.t_start_s - 1e-9:
+            return fsm.enter(Mode.THROW, t)
+        if fsm.mode == Mode.THROW and t >= fsm.throw.t_release_s - 1e-9:
+            return fsm.enter(Mode.RELEASE, t)
+        if fsm.mode == Mode.RELEASE and t >= fsm.throw.t_release_s + self._scenario.gripper.release_ramp_s - 1e-9:
+            return fsm.enter(Mode.POST_RELEASE, t)
+        return fsm
+
+    def _pre_grasp(self, context, fsm: FsmState, t: float) -> FsmState:
+        plan = self._catch_plan.Eval(context)
+        if isinstance(plan, NoCatch):
+            return fsm.fail(t, plan.reason, plan.message)
+        x = self._iiwa_state.Eval(context)
+        q, qd = np.array(x[:7]), np.array(x[7:])
+        p_c = kinematics.point_position(q) + self._base_m
+        p_o = np.array(self._ball_state.Eval(context)[4:7])
+        distance = float(np.linalg.norm(p_o - p_c))
+        closest = min(fsm.closest_approach_m, distance)
+        if distance < self._scenario.catch.epsilon_c_m:  # eq. (1)
+            start = time.perf_counter()
+            throw = plan_throw(self._scenario, self._design, t, q, qd)
+            latency = time.perf_counter() - start
+            fsm = fsm.enter(
+                Mode.GRASP_SUCCESS, t, t_c_s=t, q_c=q, qd_c=qd, transition_latency_s=latency,
+                catch_plan=plan, closest_approach_m=closest,
+            )
+            if isinstance(throw, ThrowRejected):
+                return fsm.fail(t, throw.reason, throw.message)
+            fsm = replace(fsm, throw=throw)
+            if t >= throw.t_start_s - 1e-9:
+                fsm = fsm.enter(Mode.THROW, t)
+            return fsm
+        if isinstance(plan, CatchPlan) and t > plan.t_intercept_s + MISS_GRACE_S:
+            return fsm.fail(
+                t,
+                "workspace_boundary",
+                f"the ball passed the gripper: closest approach {closest * 1000:.0f} mm > ε_c = "
+                f"{self._scenario.catch.epsilon_c_m * 1000:.0f} mm (intercept planned at t = {plan.t_intercept_s:.3f} s)",
+            )
+        if closest != fsm.closest_approach_m:
+            return replace(fsm, closest_approach_m=closest)
+        return fsm
+
+    # --- outputs ---------------------------------------------------------
+    def _reference(self, context):
+        fsm: FsmState = context.get_abstract_state(self._fsm).get_value()
+        t = context.get_time()
+        if fsm.throw is not None:
+            traj = fsm.throw.trajectory
+        else:
+            plan = fsm.catch_plan if fsm.catch_plan is not None else self._catch_plan.Eval(context)
+            if not isinstance(plan, CatchPlan):
+                return self._q_ready, np.zeros(7)
+            traj = plan.trajectory
+        if t >= traj.end_time_s:
+            return traj.position(traj.end_time_s), np.zeros(7)
+        return traj.position(t), traj.velocity(t)
+
+    def _calc_desired(self, context, output):
+        q, qd = self._reference(context)
+        output.SetFromVector(np.concatenate([q, qd]))
+
+    def _calc_width(self, context, output):
+        output.SetFromVector([self.width_at(context.get_abstract_state(self._fsm).get_value(), context.get_time())])
+
+    def width_at(self, fsm: FsmState, t: float) -> float:
+        """Open, closed from t_c, first-order-hold ramp open over Δt_g from t_r."""
+        g = self._scenario.gripper
+        if fsm.t_c_s is None or fsm.mode == Mode.FAILED and fsm.throw is None:
+            return g.open_width_m
+        if fsm.throw is None or t < fsm.throw.t_release_s:
+            return g.closed_width_m
+        s = min(1.0, (t - fsm.throw.t_release_s) / g.release_ramp_s)
+        return g.closed_width_m + s * (g.open_width_m - g.closed_width_m)
+
+    def _calc_fsm(self, context, output):
+        output.set_value(context.get_abstract_state(self._fsm).get_value())
+
+    def fsm(self, context) -> FsmState:
+        return context.get_abstract_state(self._fsm).get_value()

@@ -1,0 +1,147 @@
+"""The station: MultibodyPlant + SceneGraph with the iiwa 14, WSG 50, ball,
+floor, optional pedestal and a target marker, from our offline models.
+
+`add_station(builder, scenario)` adds plant and scene graph to a builder and
+returns a `Station` with the handles the rest of the diagram needs. In
+`kinematic` fidelity the ball's contact with the robot is filtered out (the
+ball rides kinematically, paper §4A); the floor keeps its contact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import (
+    Box,
+    CollisionFilterDeclaration,
+    Cylinder,
+    GeometrySet,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlantSceneGraph,
+    CoulombFriction,
+    MultibodyPlant,
+)
+from pydrake.multibody.tree import ModelInstanceIndex
+
+from catchthrow import models
+from catchthrow.config import Scenario
+
+
+@dataclass
+class Station:
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    iiwa: ModelInstanceIndex
+    wsg: ModelInstanceIndex
+    ball: ModelInstanceIndex
+
+    @property
+    def ball_body(self):
+        return self.plant.GetBodyByName(models.BALL_BODY, self.ball)
+
+    @property
+    def gripper_body(self):
+        return self.plant.GetBodyByName(models.WSG_BODY, self.wsg)
+
+
+def parse_robot(plant: MultibodyPlant, base_height_m: float, *, with_gripper: bool = True):
+    """iiwa welded at the base (and the WSG 50 at the flange) into `plant`."""
+    parser = Parser(plant)
+    models.register_package(parser.package_map())
+    (iiwa,) = parser.AddModelsFromUrl(models.IIWA14_URL)
+    plant.WeldFrames(
+        plant.world_frame(),
+        plant.GetFrameByName(models.IIWA_BASE_LINK, iiwa),
+        RigidTransform([0.0, 0.0, base_height_m]),
+    )
+    wsg = None
+    if with_gripper:
+        (wsg,) = parser.AddModelsFromUrl(models.WSG50_URL)
+        plant.WeldFrames(
+            plant.GetFrameByName(models.IIWA_FLANGE_LINK, iiwa),
+            plant.GetFrameByName(models.WSG_BODY, wsg),
+            models.gripper_mount_transform(),
+        )
+    return iiwa, wsg
+
+
+
+
+def _add_static_box(plant, name, size_m, center_m, rgba, collide=True):
+    X = RigidTransform(center_m)
+    body = plant.world_body()
+    shape = Box(*size_m)
+    plant.RegisterVisualGeometry(body, X, shape, f"{name}_visual", rgba)
+    if collide:
+        plant.RegisterCollisionGeometry(body, X, shape, f"{name}_collision", CoulombFriction(0.8, 0.6))
+
+
+def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0) -> Station:
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step_s)
+    plant.set_name("plant")
+    iiwa, wsg = parse_robot(plant, scenario.robot.base_height_m)
+    parser = Parser(plant)
+    models.register_package(parser.package_map())
+    (ball,) = parser.AddModelsFromUrl(models.BALL_URL)
+
+    # Floor (top face at z = 0), pedestal, and a flat target marker.
+    _add_static_box(plant, "floor", [12.0, 12.0, 0.1], [1.0, 0.0, -0.05], np.array([0.82, 0.82, 0.78, 1.0]))
+    h = scenario.robot.base_height_m
+    if h > 0:
+        _add_static_box(plant, "pedestal", [0.4, 0.4, h], [0.0, 0.0, h / 2], np.array([0.35, 0.35, 0.4, 1.0]))
+    target = scenario.target_position_m()
+    plant.RegisterVisualGeometry(
+        plant.world_body(),
+        RigidTransform(target + [0.0, 0.0, 0.001]),
+        Cylinder(scenario.target.tolerance_m, 0.002),
+        "target_visual",
+        np.array([0.9, 0.1, 0.1, 1.0]),
+    )
+    plant.RegisterVisualGeometry(
+        plant.world_body(),
+        RigidTransform(target + [0.0, 0.0, 0.0005]),
+        Cylinder(0.25, 0.001),
+        "target_ring_visual",
+        np.array([1.0, 1.0, 1.0, 1.0]),
+    )
+    # Launcher: a dark tube at the muzzle, pointing back at the robot.
+    muzzle = scenario.muzzle_position_m()
+    _add_static_box(
+        plant, "launcher", [0.3, 0.12, 0.12], muzzle + [0.18, 0.0, 0.0], np.array([0.15, 0.15, 0.2, 1.0]), collide=False
+    )
+    _add_static_box(
+        plant,
+        "launcher_stand",
+        [0.08, 0.08, muzzle[2] - 0.06],
+        [muzzle[0] + 0.18, 0.0, (muzzle[2] - 0.06) / 2],
+        np.array([0.3, 0.3, 0.3, 1.0]),
+        collide=False,
+    )
+    plant.Finalize()
+
+    if scenario.simulation.fidelity == "kinematic":
+        # The ball rides kinematically; its contact with the robot is not simulated.
+        inspector = scene_graph.model_inspector()
+        robot_geometries = GeometrySet()
+        for instance in (iiwa, wsg):
+            for body_index in plant.GetBodyIndices(instance):
+                for g in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
+                    robot_geometries.Add(g)
+        ball_geometries = GeometrySet(
+            plant.GetCollisionGeometriesForBody(plant.GetBodyByName(models.BALL_BODY, ball))
+        )
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeBetween(robot_geometries, ball_geometries)
+        )
+        del inspector
+    return Station(plant=plant, scene_graph=scene_graph, iiwa=iiwa, wsg=wsg, ball=ball)
+
+
+def finger_positions_for_width(width_m: float) -> np.ndarray:
+    """Both finger joint values (half-width each) for a finger opening."""
+    return np.array([width_m / 2, width_m / 2])

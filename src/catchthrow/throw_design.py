@@ -1,0 +1,122 @@
+"""The scenario's offline throw design for `uct`: ready posture, design catch
+states and the fixed release state, computed once per scenario and cached.
+
+Pure math (no Drake systems); the cache is a JSON file keyed by a hash of
+every scenario value the design depends on.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from catchthrow import intercept
+from catchthrow.config import Scenario, dump_scenario
+from catchthrow.launcher import draw_launch, nominal_launch
+from catchthrow.release import FixedRelease, plan_fixed_release
+
+DESIGN_VERSION = 2
+DESIGN_SAMPLES = 6  # design catch states besides the nominal one
+
+
+@dataclass(frozen=True)
+class ThrowDesign:
+    q_ready_rad: np.ndarray
+    fixed_release: FixedRelease | None  # None: no release state lands on the target
+    catch_states: list  # [(q_c, qd_c)] used in the design
+
+
+def _design_inputs(scenario: Scenario) -> str:
+    keep = {
+        "version": DESIGN_VERSION,
+        "ready_shoulder_distance_m": intercept.READY_SHOULDER_DISTANCE_M,
+        "robot": scenario.robot,
+        "launcher": scenario.launcher,
+        "target": scenario.target,
+        "catch": scenario.catch,
+        "throw": (scenario.throw.release_offset_s, scenario.throw.final_offset_s, scenario.throw.release_speed_fraction_max),
+        "perception_delay_s": scenario.perception.delay_s,
+        "seed": scenario.random_seed,
+    }
+    return repr(keep)
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("CATCHTHROW_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "catchthrow"
+    )
+    return Path(root)
+
+
+def _prediction_from_launch(launch) -> intercept.BallPrediction:
+    return intercept.BallPrediction(0.0, launch.position_m, launch.velocity_mps)
+
+
+def compute_design(scenario: Scenario) -> ThrowDesign:
+    base = scenario.base_position_m()
+    q_ready = intercept.ready_posture(_prediction_from_launch(nominal_launch(scenario)), base)
+    rng = np.random.default_rng([scenario.catch.selector_seed, 0])
+    launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(DESIGN_SAMPLES)]
+    states = []
+    for launch in launches:
+        plan = intercept.plan_catch(
+            _prediction_from_launch(launch),
+            t_now_s=scenario.perception.delay_s,
+            q_now_rad=q_ready,
+            qd_now_radps=np.zeros(7),
+            base_m=base,
+            ee_velocity_fraction=scenario.catch.ee_velocity_fraction,
+            min_lead_s=scenario.catch.min_lead_s,
+            speed_fraction_max=scenario.catch.speed_fraction_max,
+            intercept_samples=scenario.catch.intercept_samples,
+            rng=rng,
+            q_ready_rad=q_ready,
+        )
+        if isinstance(plan, intercept.CatchPlan):
+            states.append((plan.q_intercept_rad, plan.qd_intercept_radps))
+    if not states:
+        states = [(q_ready, np.zeros(7))]
+    fixed = plan_fixed_release(
+        base,
+        scenario.target_position_m(),
+        states,
+        release_offset_s=scenario.throw.release_offset_s,
+        final_offset_s=scenario.throw.final_offset_s,
+        speed_fraction_max=scenario.throw.release_speed_fraction_max,
+        seed=scenario.random_seed,
+    )
+    return ThrowDesign(q_ready_rad=q_ready, fixed_release=fixed, catch_states=states)
+
+
+def load_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
+    """The design for this scenario, from the cache when it is there."""
+    key = hashlib.sha256(_design_inputs(scenario).encode()).hexdigest()[:16]
+    path = cache_dir() / f"throw_design_{key}.json"
+    if use_cache and path.is_file():
+        d = json.loads(path.read_text())
+        return ThrowDesign(
+            q_ready_rad=np.array(d["q_ready_rad"]),
+            fixed_release=None if d["fixed_release"] is None else FixedRelease.from_dict(d["fixed_release"]),
+            catch_states=[(np.array(a), np.array(b)) for a, b in d["catch_states"]],
+        )
+    design = compute_design(scenario)
+    if use_cache:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(
+            json.dumps(
+                {
+                    "scenario": dump_scenario(scenario),
+                    "q_ready_rad": design.q_ready_rad.tolist(),
+                    "fixed_release": None if design.fixed_release is None else design.fixed_release.to_dict(),
+                    "catch_states": [(a.tolist(), b.tolist()) for a, b in design.catch_states],
+                }
+            )
+        )
+        os.replace(tmp, path)  # atomic: concurrent workers never see half a file
+    return design

@@ -1,0 +1,374 @@
+"""Per-trial figures (catchthrow.plots) and the Meshcat HTML replay (catchthrow.replay).
+
+A synthetic but kinematically consistent trial is built here (no simulation):
+a smooth iiwa joint motion, the ball point p_GB and its velocity from the MDH
+kinematics, the ball on a ballistic arc into the gripper at t_c, held to t_r,
+then a ballistic arc to the floor; a SPEC §5 record to match.
+
+* every figure is written and is a non-trivial PNG, for a successful trial,
+  for a failed one (no catch: t_c null, no release, no landing), with an
+  empty trace, and for Figure 5 with a second planner beside it;
+* `write_replay_html` writes a standalone HTML file holding the scene and the
+  animation (the recording's frames, no server URL needed);
+* browser (`-m browser`): headless Chromium loads that file:// page and
+  renders the scene — the screenshot is not blank and shows the iiwa's orange.
+  Chromium missing: skipped locally, a failure under CI.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from catchthrow import kinematics, plots
+
+G = np.array([0.0, 0.0, -9.81])
+BALL_R = 0.035
+DT = 0.001
+T_C = 0.80
+T_R = 1.25
+T_END = 2.2
+Q0 = np.array([0.15, 0.55, 0.0, -1.25, 0.0, 0.95, 0.0])
+AMP = np.array([0.35, -0.25, 0.0, 0.45, 0.0, -0.30, 0.0])
+OMEGA = 2.4  # rad/s
+
+# Chromium flags that render Meshcat's WebGL scene headless on a CPU-only box:
+# SwiftShader (software GL) must be allowed explicitly since Chromium 120+.
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--window-size=800,600",
+    "--virtual-time-budget=5000",
+    "--use-gl=angle",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+)
+
+
+MUZZLE = np.array([3.8, 0.55, 1.0])
+T_STOP = 0.4  # the arm brakes to the sinusoid within this after release
+
+
+def _throw_gain() -> np.ndarray:
+    """B (rad/s): the throw adds 2B of joint speed at t_r (one Jacobian step towards ~(1.2, -0.2, 1.2) m/s)."""
+    q_r = Q0 + AMP * np.sin(OMEGA * T_R)
+    qd_r = AMP * OMEGA * np.cos(OMEGA * T_R)
+    J = kinematics.translational_jacobian(q_r)
+    return 0.5 * np.linalg.pinv(J) @ (np.array([1.2, -0.2, 1.2]) - J @ qd_r)
+
+
+def _arm(t):
+    """q(t), q̇(t): a slow sinusoid about Q0, plus the throw after t_c.
+
+    The throw term is B·D·s² on [t_c, t_r] (s = (t − t_c)/D: zero velocity
+    added at t_c, so C¹ there), then brakes as (1 − u)² over T_STOP: C¹ but
+    not C² at t_r, so |a_EE| peaks there (the paper's Figure 8 signature).
+    """
+    s = np.sin(OMEGA * t)[:, None]
+    c = np.cos(OMEGA * t)[:, None]
+    q, qd = Q0 + AMP * s, AMP * OMEGA * c
+    B = _throw_gain()
+    D = T_R - T_C
+    sc = np.clip((t - T_C) / D, 0.0, 1.0)[:, None]
+    u = np.clip((t - T_R) / T_STOP, 0.0, 1.0)[:, None]
+    throwing = ((t >= T_C) & (t <= T_R))[:, None]
+    q = q + B * D * sc**2 + B * 2 * T_STOP * (1 - (1 - u) ** 3) / 3
+    qd = qd + np.where(throwing, 2 * B * sc, 2 * B * (1 - u) ** 2 * (t > T_R)[:, None])
+    return q, qd
+
+
+def synthetic_trial(*, caught: bool = True):
+    t = np.round(np.arange(0.0, T_END + DT / 2, DT), 9)
+    q, qd = _arm(t)
+    ee_p = np.array([kinematics.point_position(qi) for qi in q])
+    ee_v = np.array([kinematics.point_velocity(qi, qdi) for qi, qdi in zip(q, qd)])
+    k_c = int(round(T_C / DT))
+    k_r = int(round(T_R / DT))
+
+    # Incoming arc: ballistic from the muzzle at t = 0 into p_GB(t_c) at t_c.
+    p_c = ee_p[k_c]
+    v0 = (p_c - MUZZLE - 0.5 * G * T_C**2) / T_C
+    ball_p = MUZZLE + v0 * t[:, None] + 0.5 * G * t[:, None] ** 2
+    ball_v = v0 + G * t[:, None]
+    launch_p, launch_v = ball_p[0].copy(), ball_v[0].copy()
+    wsg = np.full(len(t), 0.11)
+    landing = None
+    release = None
+    if caught:
+        held = slice(k_c, k_r + 1)
+        ball_p[held], ball_v[held] = ee_p[held], ee_v[held]
+        p_r, v_r = ee_p[k_r].copy(), ee_v[k_r].copy()
+        dt_r = (t - T_R)[:, None]
+        flight_p = p_r + v_r * dt_r + 0.5 * G * dt_r**2
+        flight_v = v_r + G * dt_r
+        # Landing: ball centre at z = r (target plane z = 0).
+        a, b, c = 0.5 * G[2], v_r[2], p_r[2] - BALL_R
+        tau = (-b - np.sqrt(b * b - 4 * a * c)) / (2 * a)
+        t_land = T_R + tau
+        land_p = p_r + v_r * tau + 0.5 * G * tau**2
+        after = t > T_R
+        ball_p[after], ball_v[after] = flight_p[after], flight_v[after]
+        on_floor = t > t_land
+        ball_p[on_floor] = land_p
+        ball_v[on_floor] = 0.0
+        closing = (t >= T_C) & (t <= T_R)
+        wsg[closing] = np.maximum(0.056, 0.11 - (t[closing] - T_C) * 0.42)
+        wsg[t > T_R] = np.minimum(0.11, 0.056 + (t[t > T_R] - T_R) * 5.4)
+        landing = {"point_m": land_p.tolist(), "t_s": float(t_land)}
+        release = {
+            "t_r_s": T_R,
+            "q_r": q[k_r].tolist(),
+            "qd_r": qd[k_r].tolist(),
+            "p_r_m": p_r.tolist(),
+            "v0_planned_mps": v_r.tolist(),
+            "ball_velocity_mps": v_r.tolist(),
+        }
+        target = land_p + np.array([0.02, -0.01, 0.0])
+        target[2] = 0.0
+    else:
+        target = np.array([1.3, 0.0, 0.0])
+
+    trace = {
+        "t_s": t,
+        "q_rad": q,
+        "qd_radps": qd,
+        "ee_p_m": ee_p,
+        "ee_v_mps": ee_v,
+        "ball_p_m": ball_p,
+        "ball_v_mps": ball_v,
+        "wsg_width_m": wsg,
+        "base_height_m": np.array(0.0),
+    }
+    t_detect = 0.05
+    if caught:
+        fsm = [
+            {"state": "IDLE", "t_s": 0.0},
+            {"state": "PRE_GRASP", "t_s": t_detect},
+            {"state": "GRASP_SUCCESS", "t_s": T_C},
+            {"state": "THROW", "t_s": T_C + 0.0004},
+            {"state": "RELEASE", "t_s": T_R},
+            {"state": "POST_RELEASE", "t_s": T_R + 0.01},
+        ]
+        phases = [
+            {"name": "PRE_GRASP", "t_start_s": t_detect, "t_end_s": T_C},
+            {"name": "THROW", "t_start_s": T_C, "t_end_s": T_R},
+            {"name": "RELEASE", "t_start_s": T_R, "t_end_s": T_R + 0.01},
+            {"name": "POST_RELEASE", "t_start_s": T_R + 0.01, "t_end_s": landing["t_s"]},
+        ]
+        err = float(np.hypot(*(np.asarray(landing["point_m"])[:2] - target[:2])))
+        failure = None
+    else:
+        fsm = [
+            {"state": "IDLE", "t_s": 0.0},
+            {"state": "PRE_GRASP", "t_s": t_detect},
+            {"state": "FAILED", "t_s": 0.95},
+        ]
+        phases = []
+        err = None
+        failure = {"reason": "perception_latency", "message": "ball passed 0.12 m from the gripper"}
+    record = {
+        "seed": 7,
+        "scenario": "default",
+        "planner": "uct",
+        "mode": "kinematic",
+        "perception": "ground_truth",
+        "launch": {"position_m": launch_p.tolist(), "velocity_mps": launch_v.tolist()},
+        "fsm": fsm,
+        "caught": caught,
+        "t_c_s": T_C if caught else None,
+        "q_c": q[k_c].tolist() if caught else None,
+        "qd_c": qd[k_c].tolist() if caught else None,
+        "transition_latency_s": 0.0004 if caught else None,
+        "release": release,
+        "landing": landing,
+        "target_m": target.tolist(),
+        "landing_error_m": err,
+        "success": caught and err is not None and err <= 0.041,
+        "failure": failure,
+        "phases": phases,
+        "cycle_time_s": (T_R - t_detect) if caught else None,
+        "c1_joint_velocity_jump": 1e-12 if caught else None,
+        "peak_ee_accel_mps2": 42.0 if caught else None,
+        "gamma": 0.6 if caught else None,
+        "max_joint_speed_ratio": 0.4,
+        "max_torque_ratio": 0.3 if caught else None,
+    }
+    return record, trace
+
+
+def _assert_png(path: Path, *, min_bytes: int = 15_000, min_colours: int = 50) -> None:
+    from PIL import Image
+
+    assert path.exists(), path
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", path
+    assert path.stat().st_size > min_bytes, (path, path.stat().st_size)
+    with Image.open(path) as im:
+        w, h = im.size
+        assert w >= 400 and h >= 300, (path, im.size)
+        colours = im.convert("RGB").getcolors(maxcolors=1 << 20)
+        assert colours is not None and len(colours) >= min_colours, (path, colours and len(colours))
+
+
+@pytest.fixture(scope="module")
+def trial():
+    return synthetic_trial(caught=True)
+
+
+def test_synthetic_trial_is_consistent(trial):
+    record, trace = trial
+    t = trace["t_s"]
+    k_c, k_r = int(round(T_C / DT)), int(round(T_R / DT))
+    # caught where the ball is at the gripper; held exactly; lands on the plane
+    assert np.linalg.norm(trace["ball_p_m"][k_c] - trace["ee_p_m"][k_c]) < 1e-12
+    assert np.allclose(trace["ball_v_mps"][k_c:k_r], trace["ee_v_mps"][k_c:k_r])
+    assert abs(record["landing"]["point_m"][2] - BALL_R) < 1e-9
+    assert record["success"] and len(t) == trace["q_rad"].shape[0]
+    assert np.all(trace["ee_p_m"][:, 2] > 0.2)
+
+
+def test_trial_figures_written(trial, tmp_path):
+    record, trace = trial
+    paths = plots.trial_figures(record, trace, tmp_path / "figs")
+    assert [p.name for p in paths] == list(plots.FIGURE_FILES)
+    for p in paths:
+        _assert_png(p)
+
+
+def test_figures_from_npz_and_json_roundtrip(trial, tmp_path):
+    """The record as read back from JSON and the trace as read back from trace.npz."""
+    import json
+
+    record, trace = trial
+    np.savez(tmp_path / "trace.npz", **trace)
+    rec = json.loads(json.dumps(record))
+    with np.load(tmp_path / "trace.npz") as npz:
+        paths = plots.trial_figures(rec, npz, tmp_path / "figs")
+    for p in paths:
+        _assert_png(p)
+
+
+def test_figure5_side_by_side(trial, tmp_path):
+    record, trace = trial
+    other_record = dict(record, planner="sequential", seed=7)
+    p = plots.figure5_ee_velocity(record, trace, tmp_path / "f5.png", other=(other_record, trace, "sequential"))
+    _assert_png(p)
+    from PIL import Image
+
+    with Image.open(p) as im, Image.open(plots.figure5_ee_velocity(record, trace, tmp_path / "f5a.png")) as single:
+        assert im.size[0] > 1.5 * single.size[0]
+
+
+def test_figure4_caption_rest_segment(trial):
+    record, _ = trial
+    segments = plots.fsm_segments(record)
+    assert [s for s, _, _ in segments] == ["IDLE", "PRE_GRASP", "GRASP_SUCCESS", "THROW", "RELEASE", "POST_RELEASE"]
+    assert segments[-1][2] == pytest.approx(record["landing"]["t_s"])
+    assert "no rest segment" in plots._rest_caption(record, segments)
+    seq = dict(record, planner="sequential", fsm=[dict(e) for e in record["fsm"]])
+    seq["fsm"][3]["t_s"] = T_C + 0.3
+    assert "rest segment of 0.300 s" in plots._rest_caption(seq, plots.fsm_segments(seq))
+
+
+def test_figures_failed_trial(tmp_path):
+    """No catch (t_c null, release/landing null): every figure still drawn."""
+    record, trace = synthetic_trial(caught=False)
+    for p in plots.trial_figures(record, trace, tmp_path / "failed"):
+        _assert_png(p, min_colours=20)
+
+
+def test_figures_no_trace(tmp_path):
+    """A sim_error trial with nothing recorded: nulls everywhere, empty/None trace."""
+    record = {"seed": 3, "planner": "uct", "fsm": [], "t_c_s": None, "release": None, "landing": None,
+              "target_m": None, "failure": {"reason": "sim_error", "message": "boom"}, "phases": None}
+    for trace in (None, {}, {"t_s": np.zeros(0), "ee_v_mps": None, "ball_p_m": np.zeros((0, 3))}):
+        paths = plots.trial_figures(record, trace, tmp_path / "empty")
+        for p in paths:
+            _assert_png(p, min_bytes=5_000, min_colours=10)
+
+
+# ------------------------------------------------------------------ replay
+
+
+@pytest.fixture(scope="module")
+def replay_html(trial, tmp_path_factory):
+    from catchthrow.config import load_scenario
+    from catchthrow.replay import write_replay_html
+
+    _, trace = trial
+    out = tmp_path_factory.mktemp("replay") / "replay.html"
+    t0 = time.perf_counter()
+    path = write_replay_html(load_scenario(scenario_name="default"), trace, out, fps=30)
+    print(f"write_replay_html: {time.perf_counter() - t0:.2f} s")
+    assert path == out
+    return path
+
+
+def test_replay_html_contains_recording(replay_html):
+    html = replay_html.read_text(encoding="utf-8")
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:500].lower()
+    assert len(html) > 100_000  # three.js viewer + scene inlined
+    assert "MeshCat" in html or "meshcat" in html
+    # the scene: the iiwa, gripper and ball geometry paths
+    for name in ("iiwa14", "wsg50", "tennis_ball"):
+        assert name in html, name
+    # the animation: Meshcat's set_animation command with its clips
+    assert "set_animation" in html
+    # standalone: no external script sources
+    assert "<script src=\"http" not in html and "<script type=\"text/javascript\" src=\"http" not in html
+
+
+def test_replay_rejects_empty_trace(tmp_path):
+    from catchthrow.config import load_scenario
+    from catchthrow.replay import write_replay_html
+
+    with pytest.raises(ValueError, match="t_s"):
+        write_replay_html(load_scenario(scenario_name="default"), {}, tmp_path / "x.html")
+
+
+def _chromium() -> str | None:
+    for candidate in ("/usr/bin/chromium", shutil.which("chromium"), shutil.which("chromium-browser")):
+        if candidate and os.path.exists(candidate):
+            return candidate
+    return None
+
+
+@pytest.mark.browser
+def test_replay_renders_in_headless_chromium(replay_html, tmp_path):
+    from PIL import Image
+
+    chromium = _chromium()
+    if chromium is None:
+        if os.environ.get("CI"):
+            pytest.fail("chromium not found at /usr/bin/chromium (required under CI)")
+        pytest.skip("chromium not installed (install with apt-get install chromium)")
+    shot = tmp_path / "replay.png"
+    cmd = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}",
+           replay_html.resolve().as_uri()]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    print(f"chromium: {time.perf_counter() - t0:.2f} s, rc={proc.returncode}")
+    assert shot.exists(), f"no screenshot; rc={proc.returncode}\n{proc.stderr[-3000:]}"
+    with Image.open(shot) as im:
+        rgb = im.convert("RGB")
+        assert rgb.size == (800, 600)
+        colours = rgb.getcolors(maxcolors=1 << 20)
+        assert colours is not None and len(colours) > 200, f"blank-looking screenshot: {colours and len(colours)} colours"
+        a = np.asarray(rgb, dtype=int)
+    # the iiwa's orange links (1.0, 0.42, 0.04 lit): strongly red, mid green, little blue
+    r, g, b = a[..., 0], a[..., 1], a[..., 2]
+    orange = (r > 150) & (g > 40) & (g < 0.75 * r) & (b < 0.45 * g + 20) & (r - b > 100)
+    assert orange.sum() > 300, f"no iiwa orange in the screenshot ({orange.sum()} px)"
+    # not a single flat colour: the most common colour covers under 90 % of the frame
+    assert max(c for c, _ in colours) < 0.9 * a.shape[0] * a.shape[1]
