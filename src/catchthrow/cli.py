@@ -73,7 +73,7 @@ def cmd_feasibility(args) -> int:
     scenario = _scenario(args)
     target = scenario.target_position_m()
     base = scenario.base_position_m()
-    best, solutions = min_speed_release(base, target, starts=args.starts, seed=scenario.random_seed)
+    best, solutions = min_speed_release(base, scenario.landing_aim_m(), starts=args.starts, seed=scenario.random_seed)
     distance = float(np.hypot(*(target[:2] - base[:2])))
     print(f"scenario            {scenario.name}")
     print(f"robot base          {base.round(3).tolist()} m")

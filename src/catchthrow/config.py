@@ -226,6 +226,12 @@ class Scenario:
         return np.array([x, y, self.target.height_m])
 
 
+    def landing_aim_m(self) -> np.ndarray:
+        """Where the ball centre is when it lands on the target (SPEC §5):
+        the target centre raised by the ball radius."""
+        return self.target_position_m() + np.array([0.0, 0.0, self.ball.radius_m])
+
+
 SCENARIOS_FILE = "scenarios.yaml"
 
 

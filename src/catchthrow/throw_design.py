@@ -20,7 +20,7 @@ from catchthrow.config import Scenario, dump_scenario
 from catchthrow.launcher import draw_launch, nominal_launch
 from catchthrow.release import FixedRelease, plan_fixed_release
 
-DESIGN_VERSION = 2
+DESIGN_VERSION = 3
 DESIGN_SAMPLES = 6  # design catch states besides the nominal one
 
 
@@ -83,7 +83,7 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
         states = [(q_ready, np.zeros(7))]
     fixed = plan_fixed_release(
         base,
-        scenario.target_position_m(),
+        scenario.landing_aim_m(),
         states,
         release_offset_s=scenario.throw.release_offset_s,
         final_offset_s=scenario.throw.final_offset_s,

@@ -124,21 +124,19 @@ def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0) -> Sta
     )
     plant.Finalize()
 
+    robot_geometries = GeometrySet()
+    for instance in (iiwa, wsg):
+        for body_index in plant.GetBodyIndices(instance):
+            for g in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
+                robot_geometries.Add(g)
+    # No self-collision: the planners keep the arm clear of itself, and the
+    # fingers' boxes overlap the flange's.
+    declaration = CollisionFilterDeclaration().ExcludeWithin(robot_geometries)
     if scenario.simulation.fidelity == "kinematic":
         # The ball rides kinematically; its contact with the robot is not simulated.
-        inspector = scene_graph.model_inspector()
-        robot_geometries = GeometrySet()
-        for instance in (iiwa, wsg):
-            for body_index in plant.GetBodyIndices(instance):
-                for g in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
-                    robot_geometries.Add(g)
-        ball_geometries = GeometrySet(
-            plant.GetCollisionGeometriesForBody(plant.GetBodyByName(models.BALL_BODY, ball))
-        )
-        scene_graph.collision_filter_manager().Apply(
-            CollisionFilterDeclaration().ExcludeBetween(robot_geometries, ball_geometries)
-        )
-        del inspector
+        ball_geometries = GeometrySet(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(models.BALL_BODY, ball)))
+        declaration.ExcludeBetween(robot_geometries, ball_geometries)
+    scene_graph.collision_filter_manager().Apply(declaration)
     return Station(plant=plant, scene_graph=scene_graph, iiwa=iiwa, wsg=wsg, ball=ball)
 
 

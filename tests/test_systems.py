@@ -1,0 +1,179 @@
+"""One system test per LeafSystem: FixValue the inputs, advance, Eval the outputs."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from catchthrow import kinematics
+from catchthrow.config import load_scenario
+from catchthrow.fsm import Mode
+from catchthrow.intercept import BallPrediction, CatchPlan, NoCatch
+from catchthrow.launcher import nominal_launch
+from catchthrow.limits import VELOCITY_LIMIT_RADPS
+from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
+from catchthrow.systems.grasp_selector import GraspSelector
+from catchthrow.systems.gripper_controller import FINGER_FORCE_LIMIT_N, GripperController
+from catchthrow.systems.planner import MotionPlanner
+from catchthrow.throw_design import load_design
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(scenario_name="default")
+
+
+@pytest.fixture(scope="module")
+def design(scenario):
+    return load_design(scenario)
+
+
+def _ball_state(p, v):
+    return np.concatenate([[1, 0, 0, 0], p, [0, 0, 0], v])
+
+
+def test_ground_truth_predictor_delivers_the_state_after_the_delay():
+    sys = GroundTruthBallPredictor(delay_s=0.03, period_s=0.001)
+    sim = Simulator(sys)
+    ctx = sim.get_mutable_context()
+    sys.GetInputPort("ball_state").FixValue(ctx, _ball_state([3.8, 0, 1], [-6, 1, 2.5]))
+    assert sys.GetOutputPort("prediction").Eval(ctx) is None
+    sim.AdvanceTo(0.02)
+    assert sys.GetOutputPort("prediction").Eval(ctx) is None  # not yet: 30 ms latency
+    sim.AdvanceTo(0.0455)
+    pred = sys.GetOutputPort("prediction").Eval(ctx)
+    assert isinstance(pred, BallPrediction)
+    assert pred.t0_s == pytest.approx(0.015, abs=1.5e-3)
+    np.testing.assert_allclose(pred.p0_m, [3.8, 0, 1])
+    np.testing.assert_allclose(pred.v0_mps, [-6, 1, 2.5])
+
+
+def test_gripper_controller_is_pd_and_force_limited():
+    sys = GripperController(kp_npm=2000.0, kd_nspm=20.0)
+    ctx = sys.CreateDefaultContext()
+    sys.GetInputPort("desired_width").FixValue(ctx, [0.06])
+    sys.GetInputPort("wsg_state").FixValue(ctx, [0.029, 0.031, 0.0, 0.1])
+    np.testing.assert_allclose(sys.GetOutputPort("wsg_force").Eval(ctx), [2.0, -2.0 - 2.0])
+    sys.GetInputPort("desired_width").FixValue(ctx, [0.11])
+    sys.GetInputPort("wsg_state").FixValue(ctx, [0.0, 0.055, 0.0, 0.0])
+    np.testing.assert_allclose(sys.GetOutputPort("wsg_force").Eval(ctx), [FINGER_FORCE_LIMIT_N, 0.0])
+
+
+def test_grasp_selector_plans_a_reachable_intercept(scenario, design):
+    sel = GraspSelector(catch=scenario.catch, base_m=scenario.base_position_m(), q_ready_rad=design.q_ready_rad, trial_seed=300)
+    sim = Simulator(sel)
+    ctx = sim.get_mutable_context()
+    launch = nominal_launch(scenario)
+    sel.GetInputPort("prediction").FixValue(ctx, BallPrediction(0.0, launch.position_m, launch.velocity_mps))
+    sim.AdvanceTo(0.03)
+    plan = sel.GetOutputPort("catch_plan").Eval(ctx)
+    assert isinstance(plan, CatchPlan)
+    assert plan.t_intercept_s > 0.03 + scenario.catch.min_lead_s - 1e-9
+    # IK put the ball point on the predicted ball position.
+    np.testing.assert_allclose(
+        kinematics.point_position(plan.q_intercept_rad) + scenario.base_position_m(), plan.p_intercept_m, atol=1e-3
+    )
+    assert plan.peak_speed_ratio <= scenario.catch.speed_fraction_max + 1e-9
+
+
+def _planner(scenario, design):
+    planner = MotionPlanner(scenario=scenario, design=design, q_ready_rad=design.q_ready_rad)
+    sim = Simulator(planner)
+    return planner, sim, sim.get_mutable_context()
+
+
+def _fix(planner, ctx, *, prediction, plan, q, qd, ball_p):
+    planner.GetInputPort("prediction").FixValue(ctx, prediction)
+    planner.GetInputPort("catch_plan").FixValue(ctx, plan)
+    planner.GetInputPort("iiwa_state").FixValue(ctx, np.concatenate([q, qd]))
+    planner.GetInputPort("ball_state").FixValue(ctx, _ball_state(ball_p, [0, 0, 0]))
+
+
+def _a_plan(q, qd, t_i=0.6):
+    from catchthrow.hermite import CubicHermiteTrajectory
+
+    traj = CubicHermiteTrajectory([0.0, t_i, t_i + 0.2], [q, q, q], [np.zeros(7)] * 3)
+    return CatchPlan(0.0, t_i, q, qd, kinematics.point_position(q), traj, 0.1)
+
+
+def test_planner_idle_until_detected_then_pre_grasp(scenario, design):
+    planner, sim, ctx = _planner(scenario, design)
+    q = design.q_ready_rad
+    far = kinematics.point_position(q) + [1.0, 0, 0]
+    _fix(planner, ctx, prediction=None, plan=None, q=q, qd=np.zeros(7), ball_p=far)
+    sim.AdvanceTo(0.01)
+    assert planner.fsm(ctx).mode == Mode.IDLE
+    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=_a_plan(q, np.zeros(7)), q=q, qd=np.zeros(7), ball_p=far)
+    sim.AdvanceTo(0.02)
+    assert planner.fsm(ctx).mode == Mode.PRE_GRASP
+    # Desired state follows the catch plan.
+    np.testing.assert_allclose(planner.GetOutputPort("iiwa_desired_state").Eval(ctx)[:7], q, atol=1e-12)
+    assert planner.GetOutputPort("desired_width").Eval(ctx)[0] == scenario.gripper.open_width_m
+
+
+def test_planner_fails_with_the_selectors_reason(scenario, design):
+    planner, sim, ctx = _planner(scenario, design)
+    q = design.q_ready_rad
+    far = kinematics.point_position(q) + [1.0, 0, 0]
+    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=NoCatch("workspace_boundary", "out of reach"), q=q, qd=np.zeros(7), ball_p=far)
+    sim.AdvanceTo(0.01)
+    fsm = planner.fsm(ctx)
+    assert fsm.mode == Mode.FAILED and fsm.failure == "workspace_boundary"
+
+
+def test_planner_fails_a_missed_ball(scenario, design):
+    planner, sim, ctx = _planner(scenario, design)
+    q = design.q_ready_rad
+    far = kinematics.point_position(q) + [0.2, 0, 0]
+    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=_a_plan(q, np.zeros(7), t_i=0.05), q=q, qd=np.zeros(7), ball_p=far)
+    sim.AdvanceTo(0.2)
+    fsm = planner.fsm(ctx)
+    assert fsm.mode == Mode.FAILED and fsm.failure == "workspace_boundary"
+    assert "closest approach 200 mm" in fsm.failure_message
+
+
+def _confirm(scenario, design, q_c, qd_c):
+    planner, sim, ctx = _planner(scenario, design)
+    p_c = kinematics.point_position(q_c) + scenario.base_position_m()
+    _fix(planner, ctx, prediction=BallPrediction(0, p_c, np.zeros(3)), plan=_a_plan(q_c, qd_c), q=q_c, qd=qd_c, ball_p=p_c + [0.03, 0, 0])
+    sim.AdvanceTo(0.01)
+    return planner, sim, ctx
+
+
+def test_planner_confirms_grasp_and_throws_without_a_gap(scenario, design):
+    q_c, qd_c = design.catch_states[0]
+    planner, sim, ctx = _confirm(scenario, design, q_c, qd_c)
+    fsm = planner.fsm(ctx)
+    assert [s for s, _ in fsm.log] == ["PRE_GRASP", "GRASP_SUCCESS", "THROW"], fsm.failure_message
+    t_c = fsm.t_c_s
+    assert [t for s, t in fsm.log if s == "THROW"] == [t_c]  # no rest between them
+    np.testing.assert_allclose(fsm.throw.trajectory.velocity(t_c), qd_c, atol=1e-12)
+    assert fsm.transition_latency_s < 0.005
+    assert planner.GetOutputPort("desired_width").Eval(ctx)[0] == scenario.gripper.closed_width_m
+    sim.AdvanceTo(t_c + scenario.throw.release_offset_s + 0.0005)
+    assert planner.fsm(ctx).mode == Mode.RELEASE
+    sim.AdvanceTo(t_c + scenario.throw.release_offset_s + scenario.gripper.release_ramp_s + 0.002)
+    assert planner.fsm(ctx).mode == Mode.POST_RELEASE
+    assert planner.GetOutputPort("desired_width").Eval(ctx)[0] == pytest.approx(scenario.gripper.open_width_m)
+
+
+def test_planner_rejects_a_throw_pushed_over_speed_by_the_catch_velocity(scenario, design):
+    q_c, _ = design.catch_states[0]
+    q_r = np.asarray(design.fixed_release.release.q_r_rad)
+    qd_c = np.zeros(7)
+    # Fast the wrong way on the joint with the largest travel: feasible from rest, not from here.
+    j = int(np.argmax(np.abs(q_r - q_c) / VELOCITY_LIMIT_RADPS))
+    qd_c[j] = -np.sign(q_r[j] - q_c[j]) * 0.95 * VELOCITY_LIMIT_RADPS[j]
+    planner, sim, ctx = _confirm(scenario, design, q_c, qd_c)
+    fsm = planner.fsm(ctx)
+    assert fsm.mode == Mode.FAILED
+    assert fsm.failure in ("joint_velocity_limit", "config_mismatch")
+    assert "exceeds" in fsm.failure_message
+
+
+def test_planner_rejects_an_unreachable_release_configuration(scenario, design):
+    q_r = np.asarray(design.fixed_release.release.q_r_rad)
+    q_c = np.clip(-q_r, -2.0, 2.0)
+    q_c[0] = q_r[0] - 2.5
+    planner, sim, ctx = _confirm(scenario, design, q_c, np.zeros(7))
+    fsm = planner.fsm(ctx)
+    assert fsm.mode == Mode.FAILED and fsm.failure == "config_mismatch"

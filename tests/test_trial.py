@@ -1,0 +1,88 @@
+"""End-to-end trials on the real Drake diagram (kinematic mode, ground truth)."""
+
+import numpy as np
+import pytest
+
+from catchthrow import kinematics
+from catchthrow.config import load_scenario
+from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.trial import landing_from_release, run_trial
+
+SPEC_FIELDS = [
+    "seed", "scenario", "planner", "mode", "perception", "launch", "fsm", "caught", "t_c_s", "q_c", "qd_c",
+    "transition_latency_s", "release", "landing", "target_m", "landing_error_m", "success", "failure",
+    "cycle_time_s", "phase_durations_s", "c1_joint_velocity_jump", "peak_ee_accel_mps2", "gamma",
+    "max_joint_speed_ratio", "max_torque_ratio", "trace_path",
+]
+TRACE_FIELDS = ["t_s", "q_rad", "qd_radps", "ee_p_m", "ee_v_mps", "ball_p_m", "ball_v_mps"]
+WALL_CLOCK = ("transition_latency_s", "wall_time_s")
+
+
+@pytest.fixture(scope="module")
+def default_scenario():
+    return load_scenario(scenario_name="default")
+
+
+@pytest.fixture(scope="module")
+def trial_300(default_scenario):
+    return run_trial(default_scenario, 300)
+
+
+@pytest.mark.slow
+def test_seed_300_is_caught_and_lands_on_target(trial_300, default_scenario):
+    rec, trace = trial_300.record, trial_300.trace
+    for key in SPEC_FIELDS:
+        assert key in rec, key
+    for key in TRACE_FIELDS:
+        assert key in trace and len(trace[key]) == len(trace["t_s"])
+    assert rec["caught"] and rec["success"], rec["failure"]
+    assert rec["landing_error_m"] <= 0.041
+    states = [f["state"] for f in rec["fsm"]]
+    assert states == ["PRE_GRASP", "GRASP_SUCCESS", "THROW", "RELEASE", "POST_RELEASE"]
+    # Landing agrees with eq. (11) from the recorded release state (< 1 mm).
+    z = default_scenario.target.height_m + default_scenario.ball.radius_m
+    np.testing.assert_allclose(landing_from_release(rec, z), rec["landing"]["point_m"], atol=1e-3)
+    # Ball velocity at release = J_v(q_r) q̇_r within 1 %.
+    rel = rec["release"]
+    v_jac = kinematics.point_velocity(rel["q_r"], rel["qd_r"])
+    assert np.linalg.norm(np.asarray(rel["ball_velocity_mps"]) - v_jac) <= 0.01 * np.linalg.norm(v_jac)
+
+
+@pytest.mark.slow
+def test_seed_300_trace_respects_rated_limits_and_is_c1(trial_300):
+    rec, trace = trial_300.record, trial_300.trace
+    assert np.all(np.abs(trace["qd_radps"]) <= VELOCITY_LIMIT_RADPS * (1 + 1e-9))
+    assert np.all(np.abs(trace["q_rad"]) <= POSITION_LIMIT_RAD)
+    assert rec["max_joint_speed_ratio"] <= 1.0
+    assert rec["c1_joint_velocity_jump"] < 1e-6
+    assert rec["transition_latency_s"] < 0.005
+    # The measured velocity at t_c is not zero: the throw starts moving (q̇_c ≠ 0).
+    assert np.linalg.norm(rec["qd_c"]) > 0.05
+    # The ball rides with the gripper between t_c + closing time and t_r.
+    t = trace["t_s"]
+    ride = (t > rec["t_c_s"] + 0.07) & (t < rec["release"]["t_r_s"])
+    np.testing.assert_allclose(trace["ball_p_m"][ride], trace["ee_p_m"][ride], atol=1e-9)
+
+
+@pytest.mark.slow
+def test_same_seed_same_record(default_scenario, trial_300):
+    again = run_trial(default_scenario, 300).record
+    first = {k: v for k, v in trial_300.record.items() if k not in WALL_CLOCK}
+    second = {k: v for k, v in again.items() if k not in WALL_CLOCK}
+    assert first == second
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [301, 304])
+def test_other_seeds_end_in_a_classified_state(default_scenario, seed):
+    rec = run_trial(default_scenario, seed).record
+    assert rec["fsm"], "the FSM must have left IDLE"
+    if rec["success"]:
+        assert rec["failure"] is None and rec["landing_error_m"] <= 0.041
+    else:
+        assert rec["failure"]["reason"] in (
+            "perception_latency", "workspace_boundary", "config_mismatch", "joint_velocity_limit",
+            "grasp_slip", "landing_error", "sim_error",
+        )
+        assert rec["failure"]["message"]
+        assert rec["fsm"][-1]["state"] == "FAILED" or rec["failure"]["reason"] == "landing_error"
