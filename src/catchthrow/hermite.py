@@ -102,15 +102,21 @@ class _PiecewisePolynomial:
         """q̈(t) in rad/s²."""
         return self._eval(t_s, 2)
 
-    def _extremes(self, derivative: int):
-        """Candidate times of extremes of the given derivative, per segment."""
-        # Dense sampling plus the knots: exact enough for a limit check and
-        # order-agnostic. 200 samples per segment bounds the miss of a peak of
-        # a quintic on a 0.45 s segment to well under 1e-4 rad/s.
-        samples = []
-        for k in range(len(self.times_s) - 1):
-            samples.append(np.linspace(self.times_s[k], self.times_s[k + 1], 201))
-        return np.unique(np.concatenate(samples))
+    # Samples per segment for limit checks: the miss of a peak of a cubic or
+    # quintic on a 0.45 s segment is far below 1e-4 rad/s at this density.
+    _SAMPLES_PER_SEGMENT = 151
+
+    def _segment_values(self, derivative: int, n: int | None = None):
+        """(tau (K, n) absolute times, values (K, n, J)) sampled per segment."""
+        n = n or self._SAMPLES_PER_SEGMENT
+        T = np.diff(self.times_s)
+        tau = np.linspace(0.0, 1.0, n)[None, :] * T[:, None]
+        c = self.coefficients
+        out = np.zeros((c.shape[0], n, c.shape[2]))
+        for p in range(derivative, c.shape[1]):
+            factor = np.prod(np.arange(p - derivative + 1, p + 1)) if derivative else 1.0
+            out += factor * c[:, None, p, :] * (tau ** (p - derivative))[:, :, None]
+        return tau + self.times_s[:-1, None], out
 
     def limit_violations(
         self,
@@ -129,36 +135,32 @@ class _PiecewisePolynomial:
             ("velocity", velocity_limit_radps, 1),
             ("acceleration", acceleration_limit_radps2, 2),
         ]
-        t = self._extremes(0)
-        k_of_t, _ = self._segment_and_tau(t)
         for kind, limit, derivative in checks:
             if limit is None:
                 continue
             limit = np.broadcast_to(np.asarray(limit, dtype=float), (self.num_joints,))
-            values = self._eval(t, derivative)
-            excess = np.abs(values) - limit[None, :]
-            for k in range(len(self.times_s) - 1):
-                in_segment = k_of_t == k
-                seg_excess = excess[in_segment]
-                for j in np.flatnonzero(seg_excess.max(axis=0) > tolerance):
-                    i = np.argmax(seg_excess[:, j])
-                    violations.append(
-                        LimitViolation(
-                            kind=kind,
-                            joint=int(j),
-                            segment=int(k),
-                            t_s=float(t[in_segment][i]),
-                            value=float(values[in_segment][i, j]),
-                            limit=float(limit[j]),
-                            excess=float(seg_excess[i, j]),
-                        )
+            t, values = self._segment_values(derivative)
+            excess = np.abs(values) - limit[None, None, :]
+            worst = excess.max(axis=1)  # (K, J)
+            for k, j in zip(*np.nonzero(worst > tolerance)):
+                i = int(np.argmax(excess[k, :, j]))
+                violations.append(
+                    LimitViolation(
+                        kind=kind,
+                        joint=int(j),
+                        segment=int(k),
+                        t_s=float(t[k, i]),
+                        value=float(values[k, i, j]),
+                        limit=float(limit[j]),
+                        excess=float(excess[k, i, j]),
                     )
+                )
         return violations
 
     def peak_speed_ratio(self, velocity_limit_radps) -> float:
         """max_t max_j |q̇_j(t)| / limit_j."""
-        t = self._extremes(1)
-        return float(np.max(np.abs(self.velocity(t)) / np.asarray(velocity_limit_radps)))
+        _, v = self._segment_values(1)
+        return float(np.max(np.abs(v) / np.asarray(velocity_limit_radps)))
 
 
 class CubicHermiteTrajectory(_PiecewisePolynomial):
