@@ -18,6 +18,7 @@ then a ballistic arc to the floor; a SPEC §5 record to match.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import time
@@ -34,9 +35,14 @@ DT = 0.001
 T_C = 0.80
 T_R = 1.25
 T_END = 2.2
-Q0 = np.array([0.15, 0.55, 0.0, -1.25, 0.0, 0.95, 0.0])
-AMP = np.array([0.35, -0.25, 0.0, 0.45, 0.0, -0.30, 0.0])
-OMEGA = 2.4  # rad/s
+T_DETECT = 0.05
+T_STOP = 0.4  # the arm brakes to rest within this after release
+MUZZLE = np.array([3.8, 0.55, 1.0])
+Q_C = np.array([0.51, 0.01, 0.0, -1.10, 0.0, 0.62, 0.0])  # p_GB ≈ (0.55, 0.31, 0.91) m
+Q_R = np.array([0.22, -0.24, 0.0, -1.24, 0.0, 0.84, 0.0])  # p_GB ≈ (0.49, 0.11, 0.91) m
+Q_READY = Q_C - np.array([0.25, -0.15, 0.0, 0.30, 0.0, -0.20, 0.0])
+V_C = np.array([-0.4, -0.1, -0.2])  # EE moving with the ball at the catch, m/s
+V_R = np.array([1.4, -0.15, 1.4])  # release velocity, m/s
 
 # Chromium flags that render Meshcat's WebGL scene headless on a CPU-only box:
 # SwiftShader (software GL) must be allowed explicitly since Chromium 120+.
@@ -61,31 +67,37 @@ MUZZLE = np.array([3.8, 0.55, 1.0])
 T_STOP = 0.4  # the arm brakes to the sinusoid within this after release
 
 
-def _throw_gain() -> np.ndarray:
-    """B (rad/s): the throw adds 2B of joint speed at t_r (one Jacobian step towards ~(1.2, -0.2, 1.2) m/s)."""
-    q_r = Q0 + AMP * np.sin(OMEGA * T_R)
-    qd_r = AMP * OMEGA * np.cos(OMEGA * T_R)
-    J = kinematics.translational_jacobian(q_r)
-    return 0.5 * np.linalg.pinv(J) @ (np.array([1.2, -0.2, 1.2]) - J @ qd_r)
+def _hermite(t, t0, t1, q0, qd0, q1, qd1):
+    """Cubic Hermite q(t), q̇(t) on [t0, t1] (t clipped to it), rows per t."""
+    T = t1 - t0
+    s = np.clip((t - t0) / T, 0.0, 1.0)[:, None]
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+    q = h00 * q0 + h10 * T * qd0 + h01 * q1 + h11 * T * qd1
+    qd = (d00 * q0 + d10 * T * qd0 + d01 * q1 + d11 * T * qd1) / T
+    return q, qd
 
 
 def _arm(t):
-    """q(t), q̇(t): a slow sinusoid about Q0, plus the throw after t_c.
+    """q(t), q̇(t): rest → catch (q_c, q̇_c) → release (q_r, q̇_r) → rest, cubic Hermite pieces.
 
-    The throw term is B·D·s² on [t_c, t_r] (s = (t − t_c)/D: zero velocity
-    added at t_c, so C¹ there), then brakes as (1 − u)² over T_STOP: C¹ but
-    not C² at t_r, so |a_EE| peaks there (the paper's Figure 8 signature).
+    C¹ at every knot (no rest at t_c: the UCT signature), not C² — so |a_EE|
+    jumps at t_c and t_r, as in the paper's Figure 8.
     """
-    s = np.sin(OMEGA * t)[:, None]
-    c = np.cos(OMEGA * t)[:, None]
-    q, qd = Q0 + AMP * s, AMP * OMEGA * c
-    B = _throw_gain()
-    D = T_R - T_C
-    sc = np.clip((t - T_C) / D, 0.0, 1.0)[:, None]
-    u = np.clip((t - T_R) / T_STOP, 0.0, 1.0)[:, None]
-    throwing = ((t >= T_C) & (t <= T_R))[:, None]
-    q = q + B * D * sc**2 + B * 2 * T_STOP * (1 - (1 - u) ** 3) / 3
-    qd = qd + np.where(throwing, 2 * B * sc, 2 * B * (1 - u) ** 2 * (t > T_R)[:, None])
+    qd_c = np.linalg.pinv(kinematics.translational_jacobian(Q_C)) @ V_C
+    qd_r = np.linalg.pinv(kinematics.translational_jacobian(Q_R)) @ V_R
+    q_f = Q_R + qd_r * T_STOP / 2
+    zero = np.zeros(7)
+    pieces = (
+        (T_DETECT, T_C, Q_READY, zero, Q_C, qd_c),
+        (T_C, T_R, Q_C, qd_c, Q_R, qd_r),
+        (T_R, T_R + T_STOP, Q_R, qd_r, q_f, zero),
+    )
+    q = np.tile(Q_READY, (len(t), 1))
+    qd = np.zeros((len(t), 7))
+    for t0, t1, *ends in pieces:
+        m = t >= t0
+        q[m], qd[m] = _hermite(t[m], t0, t1, *ends)
     return q, qd
 
 
@@ -93,7 +105,7 @@ def synthetic_trial(*, caught: bool = True):
     t = np.round(np.arange(0.0, T_END + DT / 2, DT), 9)
     q, qd = _arm(t)
     ee_p = np.array([kinematics.point_position(qi) for qi in q])
-    ee_v = np.array([kinematics.point_velocity(qi, qdi) for qi, qdi in zip(q, qd)])
+    ee_v = np.array([kinematics.point_velocity(qi, qdi) for qi, qdi in zip(q, qd, strict=True)])
     k_c = int(round(T_C / DT))
     k_r = int(round(T_R / DT))
 
@@ -138,6 +150,10 @@ def synthetic_trial(*, caught: bool = True):
         target = land_p + np.array([0.02, -0.01, 0.0])
         target[2] = 0.0
     else:
+        # missed: the ball flies past and comes to rest on the floor
+        k_floor = int(np.argmax((ball_p[:, 2] < BALL_R) & (t > T_C)))
+        ball_p[k_floor:] = ball_p[k_floor] * [1, 1, 0] + [0, 0, BALL_R]
+        ball_v[k_floor:] = 0.0
         target = np.array([1.3, 0.0, 0.0])
 
     trace = {
@@ -290,8 +306,17 @@ def test_figures_failed_trial(tmp_path):
 
 def test_figures_no_trace(tmp_path):
     """A sim_error trial with nothing recorded: nulls everywhere, empty/None trace."""
-    record = {"seed": 3, "planner": "uct", "fsm": [], "t_c_s": None, "release": None, "landing": None,
-              "target_m": None, "failure": {"reason": "sim_error", "message": "boom"}, "phases": None}
+    record = {
+        "seed": 3,
+        "planner": "uct",
+        "fsm": [],
+        "t_c_s": None,
+        "release": None,
+        "landing": None,
+        "target_m": None,
+        "failure": {"reason": "sim_error", "message": "boom"},
+        "phases": None,
+    }
     for trace in (None, {}, {"t_s": np.zeros(0), "ee_v_mps": None, "ball_p_m": np.zeros((0, 3))}):
         paths = plots.trial_figures(record, trace, tmp_path / "empty")
         for p in paths:
@@ -315,18 +340,37 @@ def replay_html(trial, tmp_path_factory):
     return path
 
 
-def test_replay_html_contains_recording(replay_html):
+def _meshcat_commands(html: str) -> list[bytes]:
+    """The msgpack command payloads the static page feeds to the viewer (base64 data: URLs)."""
+    import base64
+
+    payloads = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    return [base64.b64decode(p) for p in payloads]
+
+
+def test_replay_html_contains_recording(replay_html, trial):
+    _, trace = trial
     html = replay_html.read_text(encoding="utf-8")
-    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:500].lower()
-    assert len(html) > 100_000  # three.js viewer + scene inlined
-    assert "MeshCat" in html or "meshcat" in html
-    # the scene: the iiwa, gripper and ball geometry paths
-    for name in ("iiwa14", "wsg50", "tennis_ball"):
-        assert name in html, name
-    # the animation: Meshcat's set_animation command with its clips
-    assert "set_animation" in html
-    # standalone: no external script sources
-    assert "<script src=\"http" not in html and "<script type=\"text/javascript\" src=\"http" not in html
+    assert "<html" in html[:1000].lower()
+    assert "MeshCat.Viewer" in html or "new MeshCat" in html  # the viewer is inlined
+    assert len(html) > 500_000
+    # standalone: no <script src=...> to fetch, no websocket to connect to
+    assert not re.search(r"<script[^>]*\bsrc=", html)
+    commands = _meshcat_commands(html)
+    assert commands, "no embedded Meshcat commands"
+    scene = b"".join(c for c in commands if b"set_object" in c)
+    for name in (b"iiwa14", b"wsg50", b"tennis_ball"):
+        assert name in scene, name
+    animations = [c for c in commands if b"set_animation" in c]
+    assert len(animations) == 1
+    anim = animations[0]
+    n_frames = int(round((trace["t_s"][-1] - trace["t_s"][0]) * 30)) + 1
+    assert b"/drake/visualizer/tennis_ball/ball" in anim
+    assert b"/drake/visualizer/iiwa14/iiwa_link_7" in anim
+    assert b"/drake/visualizer/wsg50/left_finger" in anim
+    # a position and a quaternion keyframe per frame for each of >= 10 moving bodies
+    assert anim.count(b"\xa4time") >= 2 * 10 * n_frames
+    assert b"\xa4play\xc3" in anim  # autoplay: true
 
 
 def test_replay_rejects_empty_trace(tmp_path):
@@ -350,21 +394,37 @@ def test_replay_renders_in_headless_chromium(replay_html, tmp_path):
 
     chromium = _chromium()
     if chromium is None:
-        if os.environ.get("CI"):
+        if "CI" in os.environ:
             pytest.fail("chromium not found at /usr/bin/chromium (required under CI)")
         pytest.skip("chromium not installed (install with apt-get install chromium)")
-    shot = tmp_path / "replay.png"
-    cmd = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}",
-           replay_html.resolve().as_uri()]
-    t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    print(f"chromium: {time.perf_counter() - t0:.2f} s, rc={proc.returncode}")
-    assert shot.exists(), f"no screenshot; rc={proc.returncode}\n{proc.stderr[-3000:]}"
+
+    def screenshot(name: str, budget_ms: int) -> Path:
+        shot = tmp_path / f"{name}.png"
+        flags = [
+            f if not f.startswith("--virtual-time-budget") else f"--virtual-time-budget={budget_ms}"
+            for f in CHROMIUM_FLAGS
+        ]
+        cmd = [
+            chromium,
+            *flags,
+            f"--user-data-dir={tmp_path / ('profile_' + name)}",
+            f"--screenshot={shot}",
+            replay_html.resolve().as_uri(),
+        ]
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        print(f"chromium {name}: {time.perf_counter() - t0:.2f} s, rc={proc.returncode}")
+        assert shot.exists(), f"no screenshot; rc={proc.returncode}\n{proc.stderr[-3000:]}"
+        return shot
+
+    shot = screenshot("replay", 5000)
     with Image.open(shot) as im:
         rgb = im.convert("RGB")
         assert rgb.size == (800, 600)
         colours = rgb.getcolors(maxcolors=1 << 20)
-        assert colours is not None and len(colours) > 200, f"blank-looking screenshot: {colours and len(colours)} colours"
+        assert colours is not None and len(colours) > 200, (
+            f"blank-looking screenshot: {colours and len(colours)} colours"
+        )
         a = np.asarray(rgb, dtype=int)
     # the iiwa's orange links (1.0, 0.42, 0.04 lit): strongly red, mid green, little blue
     r, g, b = a[..., 0], a[..., 1], a[..., 2]
@@ -372,3 +432,7 @@ def test_replay_renders_in_headless_chromium(replay_html, tmp_path):
     assert orange.sum() > 300, f"no iiwa orange in the screenshot ({orange.sum()} px)"
     # not a single flat colour: the most common colour covers under 90 % of the frame
     assert max(c for c, _ in colours) < 0.9 * a.shape[0] * a.shape[1]
+    # the animation plays: 1.5 s later (virtual time) the arm and ball have moved
+    with Image.open(screenshot("later", 6500)) as later:
+        moved = np.abs(np.asarray(later.convert("RGB"), dtype=int) - a).max(axis=2) > 40
+    assert moved.sum() > 200, f"the replay did not animate ({moved.sum()} px changed)"

@@ -31,6 +31,7 @@ matplotlib.use("Agg")  # headless: never pick an interactive backend
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 FSM_STATES = ("IDLE", "PRE_GRASP", "GRASP_SUCCESS", "THROW", "RELEASE", "POST_RELEASE", "FAILED")
 STATE_COLOURS = {
@@ -131,8 +132,8 @@ def t_landing(record) -> float | None:
     return _num(_get(record, "landing", "t_s"))
 
 
-def _label(record) -> str:
-    planner = _get(record, "planner") or "?"
+def _label(record, name: str | None = None) -> str:
+    planner = name or _get(record, "planner") or "?"
     seed = _get(record, "seed")
     bits = [str(planner)]
     if seed is not None:
@@ -167,9 +168,16 @@ def _save(fig: Figure, out_png) -> Path:
     return out
 
 
+def _legend(ax, **kw) -> None:
+    """A legend only if something is labelled (no warning on an empty trial)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kw)
+
+
 def _no_data(ax, what: str) -> None:
-    ax.text(0.5, 0.5, f"no {what} in this trial", transform=ax.transAxes, ha="center", va="center",
-            color="0.4", fontsize=11)
+    ax.text(
+        0.5, 0.5, f"no {what} in this trial", transform=ax.transAxes, ha="center", va="center", color="0.4", fontsize=11
+    )
 
 
 def _event_lines(ax, record, *, with_labels: bool = True) -> None:
@@ -222,8 +230,10 @@ def _rest_caption(record, segments) -> str:
     if "GRASP_SUCCESS" in entries and "THROW" in entries:
         gap = entries["THROW"] - entries["GRASP_SUCCESS"]
         if planner == "uct":
-            return (f"UCT: no rest segment between GRASP_SUCCESS and THROW — the throw starts at $t_c$ "
-                    f"(GRASP_SUCCESS → THROW in {gap * 1e3:.1f} ms).")
+            return (
+                f"UCT: no rest segment between GRASP_SUCCESS and THROW — the throw starts at $t_c$ "
+                f"(GRASP_SUCCESS → THROW in {gap * 1e3:.1f} ms)."
+            )
         rest = gap if rest is None else rest
         return f"{planner or 'planner'}: rest segment of {rest:.3f} s between GRASP_SUCCESS and THROW."
     if "GRASP_SUCCESS" not in entries:
@@ -244,20 +254,39 @@ def figure4_fsm_timeline(record, out_png) -> Path:
     t_max = max((b for _, _, b in segments), default=1.0)
     t_min = min((a for _, a, _ in segments), default=0.0)
     span = max(t_max - t_min, 1e-6)
-    for state, a, b in segments:
+    for i, (state, a, b) in enumerate(segments):
         y = rows[state]
         width = b - a
-        ax.barh(y, max(width, span * 0.002), left=a, height=0.6, color=STATE_COLOURS.get(state, "#7f7f7f"),
-                edgecolor="black", lw=0.6)
+        if state == "FAILED" and i == len(segments) - 1:
+            reason = _get(record, "failure", "reason") or "failed"
+            ax.plot([a], [y], marker="X", color="black", ms=10)
+            ax.text(a + span * 0.01, y, f"  t = {a:.3f} s: {reason}", va="center", ha="left", fontsize=8)
+            continue
+        ax.barh(
+            y,
+            max(width, span * 0.002),
+            left=a,
+            height=0.6,
+            color=STATE_COLOURS.get(state, "#7f7f7f"),
+            edgecolor="black",
+            lw=0.6,
+        )
         text = f"{width * 1e3:.1f} ms" if width < 0.1 else f"{width:.3f} s"
         inside = width > span * 0.12
-        ax.text(a + width / 2 if inside else b + span * 0.01, y, text, va="center",
-                ha="center" if inside else "left", fontsize=8, color="white" if inside else "black")
+        ax.text(
+            a + width / 2 if inside else b + span * 0.01,
+            y,
+            text,
+            va="center",
+            ha="center" if inside else "left",
+            fontsize=8,
+            color="white" if inside else "black",
+        )
     ax.set_yticks(range(len(present)), present)
     ax.invert_yaxis()
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("FSM state")
-    ax.set_xlim(t_min - 0.02 * span, t_max + 0.15 * span)
+    ax.set_xlim(t_min - 0.02 * span, t_max + 0.3 * span)
     ax.grid(axis="x", alpha=0.3)
     _event_lines(ax, record, with_labels=False)
     cycle = _num(_get(record, "cycle_time_s"))
@@ -290,7 +319,7 @@ def _velocity_panel(ax, record, trace, label: str | None) -> None:
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("EE velocity [m/s]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    _legend(ax, fontsize=8, loc="best")
 
 
 def figure5_ee_velocity(record, trace, out_png, *, other=None) -> Path:
@@ -304,14 +333,13 @@ def figure5_ee_velocity(record, trace, out_png, *, other=None) -> Path:
     axes = [fig.add_subplot(1, ncols, 1)]
     if other is not None:
         axes.append(fig.add_subplot(1, ncols, 2, sharey=axes[0]))
-    _velocity_panel(axes[0], record, trace, None if other is None else f"{_get(record, 'planner') or 'this'}: "
-                    f"{_label(record)}")
+    _velocity_panel(axes[0], record, trace, None)
     if other is not None:
         o_record, o_trace, o_label = (tuple(other) + (None, None, None))[:3]
-        _velocity_panel(axes[1], o_record, o_trace, f"{o_label or _get(o_record, 'planner') or 'other'}: "
-                        f"{_label(o_record)}")
-    fig.suptitle("Figure 5 — end-effector Cartesian velocity through GRASP_SUCCESS ($t_c$) and release ($t_r$)",
-                 fontsize=10)
+        _velocity_panel(axes[1], o_record, o_trace, _label(o_record, o_label))
+    fig.suptitle(
+        "Figure 5 — end-effector Cartesian velocity through GRASP_SUCCESS ($t_c$) and release ($t_r$)", fontsize=10
+    )
     fig.tight_layout()
     return _save(fig, out_png)
 
@@ -356,8 +384,15 @@ def figure6_paths_3d(record, trace, out_png) -> Path:
         ):
             if np.any(mask):
                 seg = ball[mask]
-                ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=colour, label=name, lw=kw.get("lw", 1.8),
-                        alpha=kw.get("alpha", 1.0))
+                ax.plot(
+                    seg[:, 0],
+                    seg[:, 1],
+                    seg[:, 2],
+                    color=colour,
+                    label=name,
+                    lw=kw.get("lw", 1.8),
+                    alpha=kw.get("alpha", 1.0),
+                )
                 points.append(seg)
     t_e, ee = _series(trace, "ee_p_m", 3)
     if t_e is not None:
@@ -376,14 +411,23 @@ def figure6_paths_3d(record, trace, out_png) -> Path:
     for p, colour, marker, name in markers:
         if p is None:
             continue
-        ax.scatter([p[0]], [p[1]], [p[2]], color=colour, marker=marker, s=70 if marker == "X" else 40,
-                   label=name, depthshade=False)
+        ax.scatter(
+            [p[0]],
+            [p[1]],
+            [p[2]],
+            color=colour,
+            marker=marker,
+            s=70 if marker == "X" else 40,
+            label=name,
+            depthshade=False,
+        )
         points.append(p[None, :])
     if target is not None:
         tol = _num(_get(record, "tolerance_m")) or 0.041
         a = np.linspace(0, 2 * np.pi, 60)
-        ax.plot(target[0] + tol * np.cos(a), target[1] + tol * np.sin(a), np.full_like(a, target[2]),
-                color="red", lw=1.0)
+        ax.plot(
+            target[0] + tol * np.cos(a), target[1] + tol * np.sin(a), np.full_like(a, target[2]), color="red", lw=1.0
+        )
     base_h = _num(_arr(trace, "base_height_m"))
     base = np.array([0.0, 0.0, base_h or 0.0])
     ax.scatter([0], [0], [base[2]], color="0.3", marker="s", s=40, label="robot base", depthshade=False)
@@ -392,11 +436,17 @@ def figure6_paths_3d(record, trace, out_png) -> Path:
     allp = np.vstack([p[np.all(np.isfinite(p), axis=1)] for p in points])
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     lo[2] = min(lo[2], 0.0)
+    # equal scale on all axes, but no axis thinner than 1/4 of the longest
     rng = np.maximum(hi - lo, 0.2)
-    ax.set_xlim(lo[0] - 0.05 * rng[0], lo[0] + 1.05 * rng[0])
-    ax.set_ylim(lo[1] - 0.05 * rng[1], lo[1] + 1.05 * rng[1])
+    rng = np.maximum(rng, 0.25 * rng.max())
+    mid = (hi + lo) / 2
+    mid[2] = lo[2] + rng[2] / 2
+    ax.set_xlim(mid[0] - 0.55 * rng[0], mid[0] + 0.55 * rng[0])
+    ax.set_ylim(mid[1] - 0.55 * rng[1], mid[1] + 0.55 * rng[1])
     ax.set_zlim(lo[2], lo[2] + 1.05 * rng[2])
-    ax.set_box_aspect(tuple(rng * 1.1))
+    ax.set_box_aspect(tuple(rng))
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(5))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -406,12 +456,34 @@ def figure6_paths_3d(record, trace, out_png) -> Path:
     if err is not None:
         title += f"\nlanding error = {err * 1e3:.1f} mm"
     ax.set_title(title, fontsize=10)
-    ax.legend(fontsize=7.5, loc="upper left")
+    _legend(ax, fontsize=7.5, loc="upper left")
     fig.tight_layout()
     return _save(fig, out_png)
 
 
 # --------------------------------------------------------------- figure 7
+
+
+def held_velocity_mismatch(record, trace):
+    """(max, mean |v_ball − v_EE| in m/s, mean / mean |v_EE|) over the open interval (t_c, t_r), or None.
+
+    The end samples are left out: at t_c the ball still has its incoming
+    velocity, and from t_r on it is free.
+    """
+    t_e, ee = _series(trace, "ee_v_mps", 3)
+    t_b, ball = _series(trace, "ball_v_mps", 3)
+    t_c, t_r = t_catch(record), t_release(record)
+    if t_e is None or t_b is None or t_c is None or t_r is None:
+        return None
+    n = min(len(t_e), len(t_b))
+    w = (t_e[:n] > t_c) & (t_e[:n] < t_r)
+    diff = np.linalg.norm(ball[:n][w] - ee[:n][w], axis=1)
+    speed = np.linalg.norm(ee[:n][w], axis=1)
+    ok = np.isfinite(diff) & np.isfinite(speed)
+    if not np.any(ok):
+        return None
+    d_mean = float(np.mean(diff[ok]))
+    return float(np.max(diff[ok])), d_mean, d_mean / max(float(np.mean(speed[ok])), 1e-9)
 
 
 def figure7_ee_vs_ball_velocity(record, trace, out_png) -> Path:
@@ -422,7 +494,7 @@ def figure7_ee_vs_ball_velocity(record, trace, out_png) -> Path:
     t_e, ee = _series(trace, "ee_v_mps", 3)
     t_b, ball = _series(trace, "ball_v_mps", 3)
     t_c, t_r = t_catch(record), t_release(record)
-    for i, (ax, name) in enumerate(zip(axes, ("x", "y", "z"))):
+    for i, (ax, name) in enumerate(zip(axes, ("x", "y", "z"), strict=True)):
         if t_e is not None:
             ax.plot(t_e, ee[:, i], color="black", lw=1.4, label=f"EE $v_{name}$")
         if t_b is not None:
@@ -434,21 +506,16 @@ def figure7_ee_vs_ball_velocity(record, trace, out_png) -> Path:
         _event_lines(ax, record, with_labels=i == 0)
         ax.set_ylabel(f"$v_{name}$ [m/s]")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, loc="best", ncol=2)
+    _legend(axes[0], fontsize=8, loc="best", ncol=2)
     axes[-1].set_xlabel("time t [s]")
     title = f"Figure 7 — EE vs ball velocity ({_label(record)})"
-    if t_e is not None and t_b is not None and t_c is not None and t_r is not None:
-        n = min(len(t_e), len(t_b))
-        tt = t_e[:n]
-        w = (tt >= t_c) & (tt <= t_r)
-        if np.any(w):
-            diff = np.linalg.norm(ball[:n][w] - ee[:n][w], axis=1)
-            speed = np.linalg.norm(ee[:n][w], axis=1)
-            finite = np.isfinite(diff)
-            if np.any(finite):
-                rel = np.nanmax(diff) / max(np.nanmax(speed), 1e-9)
-                title += f"\nheld window: max|$v_{{ball}} - v_{{EE}}$| = {np.nanmax(diff):.3f} m/s " \
-                         f"({100 * rel:.1f} % of peak |$v_{{EE}}$|)"
+    stats = held_velocity_mismatch(record, trace)
+    if stats is not None:
+        d_max, d_mean, rel = stats
+        title += (
+            f"\nheld window ($t_c$, $t_r$): |$v_{{ball}} - v_{{EE}}$| max {d_max:.3f} m/s, mean {d_mean:.3f} m/s "
+            f"({100 * rel:.1f} % of mean |$v_{{EE}}$|)"
+        )
     axes[0].set_title(title, fontsize=10)
     fig.tight_layout()
     return _save(fig, out_png)
@@ -483,9 +550,15 @@ def figure8_ee_acceleration(record, trace, out_png) -> Path:
         if np.any(np.isfinite(a)):
             k = int(np.nanargmax(a))
             ax.plot([t[k]], [a[k]], "o", color="red", ms=6)
-            ax.annotate(f"peak {a[k]:.0f} m/s² at t = {t[k]:.3f} s", xy=(t[k], a[k]),
-                        xytext=(0.55, 0.9), textcoords="axes fraction", fontsize=9,
-                        arrowprops={"arrowstyle": "->", "color": "red"}, color="red")
+            ax.annotate(
+                f"peak {a[k]:.0f} m/s² at t = {t[k]:.3f} s",
+                xy=(t[k], a[k]),
+                xytext=(0.55, 0.9),
+                textcoords="axes fraction",
+                fontsize=9,
+                arrowprops={"arrowstyle": "->", "color": "red"},
+                color="red",
+            )
             ax.set_ylim(0, 1.15 * float(np.nanmax(a)) + 1e-9)
     for tm, name, colour in ((t_catch(record), "$t_c$", "#d62728"), (t_release(record), "$t_r$", "#9467bd")):
         if tm is None:
@@ -499,7 +572,7 @@ def figure8_ee_acceleration(record, trace, out_png) -> Path:
         title += f"\nrecorded peak over the throw: {peak:.0f} m/s²"
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    _legend(ax, fontsize=8, loc="upper left")
     fig.tight_layout()
     return _save(fig, out_png)
 

@@ -27,8 +27,8 @@ from catchthrow.systems.station import add_station, finger_positions_for_width
 
 # Camera: behind and above the robot, looking along +x towards the launcher,
 # so the arm, the ball's arc and the target are all in view.
-CAMERA_IN_WORLD_M = np.array([-1.6, -3.2, 2.2])
-CAMERA_TARGET_M = np.array([1.3, 0.0, 0.6])
+CAMERA_IN_WORLD_M = np.array([-0.9, -2.3, 1.7])
+CAMERA_TARGET_M = np.array([1.1, 0.1, 0.7])
 
 
 def _column(trace, key, ncols=None):
@@ -127,7 +127,7 @@ def write_replay_html(scenario: Scenario, trace, out_html, *, fps: float = 30) -
 
     animation = visualizer.StartRecording(set_transforms_while_recording=False)
     t0 = float(times[0])
-    for t, k in zip(times, idx):
+    for t, k in zip(times, idx, strict=True):
         set_frame(int(k))
         context.SetTime(float(t - t0))  # the recording starts at 0
         visualizer.ForcedPublish(viz_context)
