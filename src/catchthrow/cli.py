@@ -116,7 +116,7 @@ def cmd_trial(args) -> int:
 
 
 def cmd_experiment(args) -> int:
-    from catchthrow.experiment import run_experiment
+    from catchthrow.experiment import ExperimentError, run_experiment
 
     scenario = _scenario(args, throw={"planner": args.planner, "order": args.order})
     if args.trials < 1 or args.trials > 100_000:
@@ -125,6 +125,8 @@ def cmd_experiment(args) -> int:
         raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
     try:
         run_experiment(scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=Path(args.out))
+    except ExperimentError as e:
+        raise BadInput(str(e).splitlines()[0]) from None
     except KeyboardInterrupt:
         print("interrupted: finished trials are saved; re-run the same command to resume", file=sys.stderr)
         return 130

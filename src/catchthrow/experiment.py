@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from catchthrow.config import Scenario, dump_scenario, load_scenario, scenario_from_yaml
+from catchthrow.config import Scenario, dump_scenario, load_scenario, scenario_from_yaml, validate
 
 TRIALS_FILE = "trials.jsonl"
 SCENARIO_FILE = "scenario.yaml"
@@ -270,8 +270,7 @@ def _prepare_scenario_file(out_dir: Path, yaml_text: str) -> None:
             old, new = yaml.safe_load(existing) or {}, yaml.safe_load(yaml_text) or {}
             diff = ", ".join(_diff_keys(old, new)) or "formatting"
             raise ExperimentError(
-                f"{path} holds a different scenario (differs in: {diff}); "
-                "use another out_dir rather than mixing runs"
+                f"{path} holds a different scenario (differs in: {diff}); use another out_dir rather than mixing runs"
             )
         return
     if (out_dir / TRIALS_FILE).exists() and (out_dir / TRIALS_FILE).stat().st_size > 0:
@@ -515,19 +514,26 @@ def _run_pooled(seeds: list[int], n_workers: int, init_args: tuple, on_done: Cal
                 _stop_pool(executor)
             else:
                 executor.shutdown(wait=True)
-        # A worker died: which seed did it? Re-run each affected seed alone.
-        for seed in sorted(broken):
-            solo = _pool(1, init_args)
-            try:
-                on_done(*solo.submit(_run_seed, seed).result())
-            except BrokenProcessPool:
-                msg = "worker process died while running this trial (crash in the simulator?)"
-                on_done(seed, record_line(sim_error_record(scenario, seed, msg)), True)
-            except BaseException:
+        # A worker died: which seed did it? Re-run the affected seeds one at a
+        # time on a one-worker pool (a new one after each death).
+        solo = None
+        try:
+            for seed in sorted(broken):
+                solo = solo or _pool(1, init_args)
+                try:
+                    result = solo.submit(_run_seed, seed).result()
+                except BrokenProcessPool:
+                    msg = "worker process died while running this trial (crash in the simulator?)"
+                    result = (seed, record_line(sim_error_record(scenario, seed, msg)), True)
+                    _stop_pool(solo)
+                    solo = None
+                on_done(*result)
+        except BaseException:
+            if solo is not None:
                 _stop_pool(solo)
-                raise
-            else:
-                solo.shutdown(wait=True)
+            raise
+        if solo is not None:
+            solo.shutdown(wait=True)
 
 
 def _run_inline(seeds: Iterable[int], init_args: tuple, on_done: Callable) -> None:
@@ -564,6 +570,7 @@ def run_experiment(
         save_traces: write each trial's trace next to the results.
 
     Raises:
+        ScenarioError: a value out of range (nothing is written).
         ExperimentError: out_dir holds another scenario, a corrupt
             trials.jsonl, or another experiment is writing to it.
         ExperimentInterrupted: on Ctrl-C, after stopping the workers;
@@ -571,6 +578,8 @@ def run_experiment(
     """
     if isinstance(scenario, str):
         scenario = load_scenario(scenario_name=scenario)
+    # Ranges only: whether to refuse an unreachable target is the loader's call.
+    validate(scenario, check_reach=False)  # ScenarioError before anything is written
     if trials < 0:
         raise ExperimentError(f"trials: {trials} is out of range (allowed: ≥ 0)")
     if workers is not None and workers < 0:
@@ -620,9 +629,7 @@ def run_experiment(
             bar.close()
 
     done = {**resumed, **new}
-    failures = Counter(
-        (r.get("failure") or {}).get("reason", "unknown") for r in done.values() if r.get("failure")
-    )
+    failures = Counter((r.get("failure") or {}).get("reason", "unknown") for r in done.values() if r.get("failure"))
     summary = ExperimentSummary(
         out_dir=out_dir,
         scenario=scenario.name,

@@ -1,0 +1,532 @@
+"""The paper's Tables 3, 4, 5 (and a landing scatter) regenerated from a run.
+
+`write_report(run_dir, vs=None)` reads only what a run left on disk —
+`trials.jsonl`, `scenario.yaml`, and the figures another module may have put
+in `representative/` — and writes `run_dir/report.md` and
+`run_dir/landing_scatter.png`. Every number in the report is computed here
+from the records (`summarize`); the paper's values are printed beside them
+for comparison, never used.
+
+With `vs=OTHER_RUN_DIR` a side-by-side section compares the two runs on the
+seeds both hold (e.g. `uct` against the simulated `sequential` baseline): the
+paired cycle-time difference with a 95 % t-interval, the reduction in %, and
+success / catch / throw rates with 95 % Wilson intervals.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import yaml
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+
+from catchthrow import stats
+from catchthrow.experiment import SCENARIO_FILE, TRIALS_FILE, _diff_keys, load_records
+
+REPORT_FILE = "report.md"
+SCATTER_FILE = "landing_scatter.png"
+SCATTER_VS_FILE = "landing_scatter_vs.png"
+REPRESENTATIVE_DIR = "representative"
+DEFAULT_TOLERANCE_M = 0.041  # the paper's 41 mm, if scenario.yaml is missing
+
+# Failure reasons in the paper's Table 5 order, with the phase they belong to
+# and the paper's count (None: not a category in the paper).
+FAILURE_ROWS = (
+    ("perception_latency", "Perception latency", "Catch", 7),
+    ("workspace_boundary", "Workspace boundary", "Catch", 2),
+    ("config_mismatch", "Config mismatch", "Throw", 7),
+    ("joint_velocity_limit", "Jt. velocity limit", "Throw", 2),
+    ("grasp_slip", "Grasp slip (paper: unclassified)", "—", 1),
+    ("landing_error", "Landing error", "Flight", None),
+    ("sim_error", "Simulation error", "—", None),
+)
+PAPER_FAILED = 19
+
+# Table 3 of the paper: (mean, SD) in s, or text.
+PAPER_TABLE3 = {
+    "PRE_GRASP": "0.504 ± 0.031 s",
+    "GRASP_ATTEMPT": "0.094 ± 0.018 s",
+    "Transition": "< 0.005 s",
+    "THROW": "0.251 ± 0.022 s",
+    "Active Total": "0.854 s",
+    "Post-release": "0.612 ± 0.041 s",
+}
+PAPER_TABLE4 = {
+    "success": "87.3 % (131/150)",
+    "catch": "93.3 % (140/150)",
+    "throw": "93.6 % (131/140)",
+    "landing_error": "41 mm",
+    "cycle_time": "0.854 s",
+    "transition_latency": "< 5 ms",
+    "gamma": "0.31",
+}
+# Gap between the grasp confirmation and the start of the throw, in
+# simulated time: zero for UCT by construction; stop + rest for sequential.
+TRANSITION_PHASES = ("TRANSITION", "DECELERATE", "REST")
+
+
+# ---------------------------------------------------------------------------
+# Computation (pure: records in, numbers out).
+
+
+def _phase_durations(rec: dict) -> dict[str, float]:
+    durations = rec.get("phase_durations_s") or {}
+    if not durations:  # fall back on the phase list
+        durations = {
+            p["name"]: p["t_end_s"] - p["t_start_s"]
+            for p in rec.get("phases") or []
+            if p.get("t_start_s") is not None and p.get("t_end_s") is not None
+        }
+    return {k: float(v) for k, v in durations.items() if v is not None}
+
+
+def _summary(xs) -> dict:
+    v = stats.values(xs)
+    return {
+        "n": len(v),
+        "mean": stats.mean(v),
+        "sd": stats.sd(v),
+        "median": stats.median(v),
+        "p95": stats.percentile(v, 95.0),
+        "p99": stats.percentile(v, 99.0),
+        "min": min(v) if v else math.nan,
+        "max": max(v) if v else math.nan,
+    }
+
+
+def _rate(k: int, n: int) -> dict:
+    lo, hi = stats.wilson_interval(k, n)
+    return {"k": k, "n": n, "p": k / n if n else math.nan, "lo": lo, "hi": hi}
+
+
+def _thrown(rec: dict) -> bool:
+    """Caught and thrown to a landing (the trials landing error is measured over)."""
+    return bool(rec.get("caught")) and rec.get("landing_error_m") is not None
+
+
+def summarize(records: list[dict]) -> dict:
+    """Everything the report prints, computed from the records."""
+    n = len(records)
+    caught = [r for r in records if r.get("caught")]
+    n_success = sum(1 for r in records if r.get("success"))
+    n_caught_success = sum(1 for r in caught if r.get("success"))
+
+    per_phase: dict[str, list[float]] = {}
+    transition_gap: list[float] = []
+    for rec in records:
+        d = _phase_durations(rec)
+        for name, value in d.items():
+            per_phase.setdefault(name, []).append(value)
+        if "THROW" in d:
+            transition_gap.append(sum(d.get(k, 0.0) for k in TRANSITION_PHASES))
+
+    failures = Counter((r.get("failure") or {}).get("reason") or "unknown" for r in records if r.get("failure"))
+    seeds_by_reason: dict[str, list[int]] = {}
+    for r in records:
+        if r.get("failure"):
+            seeds_by_reason.setdefault((r["failure"].get("reason") or "unknown"), []).append(r["seed"])
+
+    thrown = [r for r in records if _thrown(r)]
+    return {
+        "n": n,
+        "seeds": [r["seed"] for r in records],
+        "success": _rate(n_success, n),
+        "catch": _rate(len(caught), n),
+        "throw": _rate(n_caught_success, len(caught)),
+        "landing_error_m": _summary(r["landing_error_m"] for r in thrown),
+        "cycle_time_s": _summary(r.get("cycle_time_s") for r in records),
+        "transition_latency_s": _summary(r.get("transition_latency_s") for r in records),
+        "gamma": _summary(r.get("gamma") for r in records),
+        "c1_joint_velocity_jump": _summary(r.get("c1_joint_velocity_jump") for r in records),
+        "peak_ee_accel_mps2": _summary(r.get("peak_ee_accel_mps2") for r in records),
+        "max_joint_speed_ratio": _summary(r.get("max_joint_speed_ratio") for r in records),
+        "max_torque_ratio": _summary(r.get("max_torque_ratio") for r in records),
+        "wall_time_s": _summary(r.get("wall_time_s") for r in records),
+        "phases": {name: _summary(v) for name, v in per_phase.items()},
+        "transition_gap_s": _summary(transition_gap),
+        "failures": dict(failures),
+        "failure_seeds": seeds_by_reason,
+        "n_failed": sum(failures.values()),
+    }
+
+
+def compare(a: list[dict], b: list[dict]) -> dict:
+    """Run a against run b on the seeds both hold (paired where it matters)."""
+    a_by, b_by = {r["seed"]: r for r in a}, {r["seed"]: r for r in b}
+    common = sorted(set(a_by) & set(b_by))
+    a_c, b_c = [a_by[s] for s in common], [b_by[s] for s in common]
+    cyc_a = {s: a_by[s].get("cycle_time_s") for s in common}
+    cyc_b = {s: b_by[s].get("cycle_time_s") for s in common}
+    diffs = stats.paired_differences(cyc_a, cyc_b)
+    d_mean, d_lo, d_hi = stats.t_interval(diffs)
+    # Means over the same paired seeds, so that the reduction matches the difference.
+    paired = [s for s in common if cyc_a[s] is not None and cyc_b[s] is not None]
+    mean_a = stats.mean(cyc_a[s] for s in paired)
+    mean_b = stats.mean(cyc_b[s] for s in paired)
+    reduction = -d_mean / mean_b * 100.0 if mean_b else math.nan
+    return {
+        "common_seeds": common,
+        "a": summarize(a_c),
+        "b": summarize(b_c),
+        "n_paired": len(diffs),
+        "cycle_mean_a_s": mean_a,
+        "cycle_mean_b_s": mean_b,
+        "cycle_diff_s": {"mean": d_mean, "lo": d_lo, "hi": d_hi, "sd": stats.sd(diffs)},
+        # (b − a) / b: how much shorter a's cycle is than b's, with the
+        # interval of the paired difference scaled by b's mean.
+        "cycle_reduction_pct": {
+            "mean": reduction,
+            "lo": -d_hi / mean_b * 100.0 if mean_b else math.nan,
+            "hi": -d_lo / mean_b * 100.0 if mean_b else math.nan,
+        },
+    }
+
+
+# ---------------------------------------------------------------------------
+# Formatting.
+
+
+def _ok(x) -> bool:
+    return x is not None and not (isinstance(x, float) and math.isnan(x))
+
+
+def _f(x, digits: int = 3, scale: float = 1.0, unit: str = "") -> str:
+    if not _ok(x):
+        return "—"
+    return f"{x * scale:.{digits}f}{unit}"
+
+
+def _mean_sd(s: dict, digits: int = 3, scale: float = 1.0, unit: str = " s") -> str:
+    if s["n"] == 0:
+        return "—"
+    if s["n"] == 1 or not _ok(s["sd"]):
+        return f"{s['mean'] * scale:.{digits}f}{unit}"
+    return f"{s['mean'] * scale:.{digits}f} ± {s['sd'] * scale:.{digits}f}{unit}"
+
+
+def _pct(rate: dict) -> str:
+    if rate["n"] == 0:
+        return "— (0/0)"
+    return f"{rate['p'] * 100:.1f} % ({rate['k']}/{rate['n']})"
+
+
+def _ci(rate: dict) -> str:
+    if rate["n"] == 0:
+        return "—"
+    return f"[{rate['lo'] * 100:.1f}, {rate['hi'] * 100:.1f}] %"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return out
+
+
+def _seed_list(seeds: list[int], limit: int = 12) -> str:
+    seeds = sorted(seeds)
+    text = ", ".join(str(s) for s in seeds[:limit])
+    return text + (f", … (+{len(seeds) - limit})" if len(seeds) > limit else "")
+
+
+def _table3(s: dict) -> list[str]:
+    ph = s["phases"]
+    empty = {"n": 0}
+
+    def row(label, summary, paper, digits=3):
+        return [label, _mean_sd(summary, digits), str(summary["n"]), paper]
+
+    rows = [
+        row("PRE_GRASP", ph.get("PRE_GRASP", empty), PAPER_TABLE3["PRE_GRASP"]),
+        row("GRASP_ATTEMPT", ph.get("GRASP_ATTEMPT", empty), PAPER_TABLE3["GRASP_ATTEMPT"]),
+        row("Transition (simulated: stop + rest before THROW)", s["transition_gap_s"], PAPER_TABLE3["Transition"]),
+    ]
+    for name in TRANSITION_PHASES:
+        if name in ph:
+            rows.append(row(f"  of which {name}", ph[name], "—"))
+    tl = s["transition_latency_s"]
+    rows.append(
+        [
+            "Transition latency (wall clock, confirmation → checked throw)",
+            _mean_sd(tl, 2, 1e3, " ms"),
+            str(tl["n"]),
+            "< 5 ms",
+        ]
+    )
+    rows.append(row("THROW", ph.get("THROW", empty), PAPER_TABLE3["THROW"]))
+    if "RELEASE" in ph:
+        rows.append(row("RELEASE (gripper ramp)", ph["RELEASE"], "—"))
+    rows.append(
+        row("Active Total (cycle time: PRE_GRASP entry → release)", s["cycle_time_s"], PAPER_TABLE3["Active Total"])
+    )
+    rows.append(row("Post-release", ph.get("POST_RELEASE", empty), PAPER_TABLE3["Post-release"]))
+    known = {"PRE_GRASP", "GRASP_ATTEMPT", "THROW", "RELEASE", "POST_RELEASE", *TRANSITION_PHASES}
+    for name in sorted(set(ph) - known):
+        rows.append(row(name, ph[name], "—"))
+    return _table(["Phase", "This run (mean ± SD)", "n trials", "Paper UCT (M)"], rows)
+
+
+def _table4(s: dict) -> list[str]:
+    le, ct, tl, g = s["landing_error_m"], s["cycle_time_s"], s["transition_latency_s"], s["gamma"]
+    rows = [
+        ["Overall success", _pct(s["success"]), _ci(s["success"]), PAPER_TABLE4["success"]],
+        ["Catch rate", _pct(s["catch"]), _ci(s["catch"]), PAPER_TABLE4["catch"]],
+        ["Throw rate given catch", _pct(s["throw"]), _ci(s["throw"]), PAPER_TABLE4["throw"]],
+        [
+            f"Landing error, mean (caught and thrown, n = {le['n']})",
+            _f(le["mean"], 1, 1e3, " mm"),
+            f"median {_f(le['median'], 1, 1e3, ' mm')}, p95 {_f(le['p95'], 1, 1e3, ' mm')}",
+            PAPER_TABLE4["landing_error"],
+        ],
+        [
+            f"Cycle time, mean (n = {ct['n']})",
+            _f(ct["mean"], 3, 1, " s"),
+            f"SD {_f(ct['sd'], 3, 1, ' s')}",
+            PAPER_TABLE4["cycle_time"],
+        ],
+        [
+            f"Transition latency p50 / p99 (wall clock, n = {tl['n']})",
+            f"{_f(tl['median'], 2, 1e3)} / {_f(tl['p99'], 2, 1e3)} ms",
+            f"max {_f(tl['max'], 2, 1e3, ' ms')}",
+            PAPER_TABLE4["transition_latency"],
+        ],
+        [f"Momentum γ, mean (n = {g['n']})", _f(g["mean"], 3), f"SD {_f(g['sd'], 3)}", PAPER_TABLE4["gamma"]],
+    ]
+    return _table(["Metric", "This run", "95 % CI / spread", "Paper UCT (M)"], rows)
+
+
+def _further(s: dict) -> list[str]:
+    def r(label, key, digits, scale=1.0, unit=""):
+        x = s[key]
+        return [label, str(x["n"]), _f(x["median"], digits, scale, unit), _f(x["max"], digits, scale, unit)]
+
+    rows = [
+        r("C¹ joint-velocity jump at t_c", "c1_joint_velocity_jump", 4, 1, " rad/s"),
+        r("Peak ‖a_EE‖ over the throw", "peak_ee_accel_mps2", 1, 1, " m/s²"),
+        r("Max joint speed / rated", "max_joint_speed_ratio", 3),
+        r("Max torque / rated (planned throw)", "max_torque_ratio", 3),
+        r("Wall time per trial", "wall_time_s", 2, 1, " s"),
+    ]
+    return _table(["Metric", "n", "median", "max"], rows)
+
+
+def _table5(s: dict) -> list[str]:
+    rows = []
+    listed = set()
+    for key, label, phase, paper in FAILURE_ROWS:
+        listed.add(key)
+        k = s["failures"].get(key, 0)
+        rows.append(
+            [label, phase, str(k), "—" if paper is None else str(paper), _seed_list(s["failure_seeds"].get(key, []))]
+        )
+    for key in sorted(set(s["failures"]) - listed):
+        rows.append([key, "—", str(s["failures"][key]), "—", _seed_list(s["failure_seeds"][key])])
+    rows.append([f"**Total failed** (of {s['n']})", "", f"**{s['n_failed']}**", f"**{PAPER_FAILED}** (of 150)", ""])
+    return _table(["Failure", "Phase", "This run", "Paper (M)", "Seeds"], rows)
+
+
+# ---------------------------------------------------------------------------
+# Figures.
+
+
+def _landing_offsets_mm(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """(N × 2 offsets of landing points from the target in mm, success flags)."""
+    pts, ok = [], []
+    for r in records:
+        landing, target = r.get("landing"), r.get("target_m")
+        if not landing or landing.get("point_m") is None or target is None:
+            continue
+        p, t = np.asarray(landing["point_m"], float), np.asarray(target, float)
+        pts.append((p[:2] - t[:2]) * 1e3)
+        ok.append(bool(r.get("success")))
+    return np.reshape(np.array(pts, float), (-1, 2)), np.array(ok, bool)
+
+
+def landing_scatter(series: list[tuple[str, list[dict]]], tolerance_m: float, out_png: Path) -> Path:
+    """Landing points relative to the target (mm), tolerance circle; one marker set per run."""
+    fig = Figure(figsize=(5.6, 5.2), dpi=110)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    tol_mm = tolerance_m * 1e3
+    ax.add_patch(Circle((0, 0), tol_mm, fill=False, ls="--", color="k", lw=1.2, label=f"tolerance {tol_mm:.0f} mm"))
+    ax.plot([0], [0], "k+", ms=12)
+    extent = tol_mm * 1.5
+    colours = ("#1f77b4", "#ff7f0e", "#2ca02c")
+    for i, (label, records) in enumerate(series):
+        xy, ok = _landing_offsets_mm(records)
+        c = colours[i % len(colours)]
+        prefix = f"{label}: " if len(series) > 1 else ""
+        if ok.any():
+            ax.scatter(xy[ok, 0], xy[ok, 1], s=18, color=c, marker="o", label=f"{prefix}success ({ok.sum()})")
+        if (~ok).any():
+            ax.scatter(xy[~ok, 0], xy[~ok, 1], s=28, color=c, marker="x", label=f"{prefix}miss ({(~ok).sum()})")
+        if len(xy):
+            extent = max(extent, float(np.max(np.abs(xy))) * 1.1)
+    if not any(len(_landing_offsets_mm(r)[0]) for _, r in series):
+        ax.text(0.5, 0.9, "no landings recorded", transform=ax.transAxes, ha="center")
+    ax.set_xlim(-extent, extent)
+    ax.set_ylim(-extent, extent)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x − x_target (mm)")
+    ax.set_ylabel("y − y_target (mm)")
+    ax.set_title("Landing points relative to the target")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out_png)
+    return out_png
+
+
+# ---------------------------------------------------------------------------
+# The report.
+
+
+def _read_scenario(run_dir: Path) -> dict:
+    path = run_dir / SCENARIO_FILE
+    if not path.exists():
+        return {}
+    return yaml.safe_load(path.read_text()) or {}
+
+
+def _run_label(run_dir: Path, scenario: dict, records: list[dict]) -> str:
+    name = scenario.get("name") or (records[0].get("scenario") if records else None) or run_dir.name
+    planner = (scenario.get("throw") or {}).get("planner") or (records[0].get("planner") if records else None)
+    return f"{name} / {planner}" if planner else str(name)
+
+
+def _header(run_dir: Path, scenario: dict, records: list[dict], tolerance_m: float) -> list[str]:
+    lines = [f"# catchthrow report: {_run_label(run_dir, scenario, records)}", ""]
+    th = scenario.get("throw") or {}
+    sim = scenario.get("simulation") or {}
+    per = scenario.get("perception") or {}
+    seeds = [r["seed"] for r in records]
+    span = f"seeds {min(seeds)}–{max(seeds)}" if seeds else "no trials"
+    lines.append(
+        f"Run directory `{run_dir}`: {len(records)} trials ({span}); planner `{th.get('planner', '?')}`, "
+        f"order `{th.get('order', '?')}`, fidelity `{sim.get('fidelity', '?')}`, perception "
+        f"`{per.get('mode', '?')}`; success tolerance {tolerance_m * 1e3:.0f} mm."
+    )
+    if records and records[0].get("target_m") is not None:
+        t = records[0]["target_m"]
+        lines.append(f"Target at ({t[0]:.3f}, {t[1]:.3f}, {t[2]:.3f}) m (robot base at the origin).")
+    if not scenario:
+        lines.append(
+            f"(No `{SCENARIO_FILE}` in the run directory: tolerance assumed {DEFAULT_TOLERANCE_M * 1e3:.0f} mm.)"
+        )
+    lines += [
+        "",
+        f"Every number below is computed from `{TRIALS_FILE}`; the paper's values stand beside "
+        "them for comparison. Intervals are 95 % (Wilson for rates, Student t for the paired "
+        "difference). Wall-clock values (transition latency, wall time) differ between runs; "
+        "everything else is deterministic per (scenario, seed).",
+        "",
+    ]
+    return lines
+
+
+def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path) -> list[str]:
+    other = load_records(other_dir)
+    other_scen = _read_scenario(other_dir)
+    la, lb = _run_label(run_dir, scen, records), _run_label(other_dir, other_scen, other)
+    c = compare(records, other)
+    a, b = c["a"], c["b"]
+    lines = [f"## Side by side: A = {la} vs B = {lb}", ""]
+    lines.append(
+        f"A: `{run_dir}`; B: `{other_dir}`. Compared on the {len(c['common_seeds'])} seeds both runs hold "
+        f"(A has {len(records)}, B has {len(other)}); cycle times paired over the {c['n_paired']} seeds "
+        "where both released the ball."
+    )
+    if scen and other_scen:
+        diff = _diff_keys(scen, other_scen)
+        lines.append(f"Scenarios differ in: {', '.join(f'`{k}`' for k in diff) if diff else 'nothing'}.")
+    lines.append("")
+    d, red = c["cycle_diff_s"], c["cycle_reduction_pct"]
+
+    def rate_row(label, key):
+        return [label, f"{_pct(a[key])} {_ci(a[key])}", f"{_pct(b[key])} {_ci(b[key])}", ""]
+
+    rows = [
+        [
+            "Cycle time, mean (paired seeds)",
+            _f(c["cycle_mean_a_s"], 3, 1, " s"),
+            _f(c["cycle_mean_b_s"], 3, 1, " s"),
+            f"A − B = {_f(d['mean'], 3, 1, ' s')} [{_f(d['lo'], 3)}, {_f(d['hi'], 3)}] s",
+        ],
+        [
+            "Cycle time reduction of A relative to B, (B − A) / B",
+            "",
+            "",
+            f"{_f(red['mean'], 1, 1, ' %')} [{_f(red['lo'], 1)}, {_f(red['hi'], 1)}] % (paper: 34 %, against an analytical baseline)",
+        ],
+        rate_row("Overall success", "success"),
+        rate_row("Catch rate", "catch"),
+        rate_row("Throw rate given catch", "throw"),
+        ["Momentum γ, mean", _f(a["gamma"]["mean"], 3), _f(b["gamma"]["mean"], 3), "paper: 0.31 vs 0.00"],
+        [
+            "Landing error mean / median",
+            f"{_f(a['landing_error_m']['mean'], 1, 1e3)} / {_f(a['landing_error_m']['median'], 1, 1e3)} mm",
+            f"{_f(b['landing_error_m']['mean'], 1, 1e3)} / {_f(b['landing_error_m']['median'], 1, 1e3)} mm",
+            "",
+        ],
+        [
+            "Transition gap before THROW (simulated), mean",
+            _f(a["transition_gap_s"]["mean"], 3, 1, " s"),
+            _f(b["transition_gap_s"]["mean"], 3, 1, " s"),
+            "paper: < 0.005 s vs ≥ 0.350 s",
+        ],
+        ["Failures", str(a["n_failed"]), str(b["n_failed"]), ""],
+    ]
+    lines += _table(["Metric", "A", "B", "Paired / note"], rows)
+    tol = float((scen.get("target") or {}).get("tolerance_m", DEFAULT_TOLERANCE_M))
+    common = set(c["common_seeds"])
+    landing_scatter(
+        [(la, [r for r in records if r["seed"] in common]), (lb, [r for r in other if r["seed"] in common])],
+        tol,
+        run_dir / SCATTER_VS_FILE,
+    )
+    lines += ["", f"![Landing points of both runs]({SCATTER_VS_FILE})", ""]
+    return lines
+
+
+def write_report(run_dir: str | Path, *, vs: str | Path | None = None) -> Path:
+    """Write run_dir/report.md (and landing_scatter.png) from run_dir/trials.jsonl; return its path."""
+    run_dir = Path(run_dir)
+    if not (run_dir / TRIALS_FILE).exists():
+        raise FileNotFoundError(f"{run_dir / TRIALS_FILE}: no such file (is {run_dir} a run directory?)")
+    if vs is not None and not (Path(vs) / TRIALS_FILE).exists():
+        raise FileNotFoundError(f"{Path(vs) / TRIALS_FILE}: no such file (is {vs} a run directory?)")
+    records = load_records(run_dir)
+    scen = _read_scenario(run_dir)
+    tolerance_m = float((scen.get("target") or {}).get("tolerance_m", DEFAULT_TOLERANCE_M))
+    s = summarize(records)
+
+    lines = _header(run_dir, scen, records, tolerance_m)
+    lines += ["## Table 3: phase timing", "", "Mean ± SD in seconds over the trials that reached each phase.", ""]
+    lines += _table3(s)
+    lines += ["", "## Table 4: aggregate results", ""]
+    lines += _table4(s)
+    lines += ["", "Further metrics:", ""]
+    lines += _further(s)
+    lines += ["", "## Table 5: failure classification", ""]
+    lines += _table5(s)
+
+    landing_scatter([(_run_label(run_dir, scen, records), records)], tolerance_m, run_dir / SCATTER_FILE)
+    lines += ["", "## Landing scatter", "", f"![Landing points relative to the target]({SCATTER_FILE})", ""]
+
+    figs = sorted((run_dir / REPRESENTATIVE_DIR).glob("fig*.png")) if (run_dir / REPRESENTATIVE_DIR).is_dir() else []
+    if figs:
+        lines += ["## Representative trial", ""]
+        for f in figs:
+            rel = f"{REPRESENTATIVE_DIR}/{f.name}"
+            lines += [f"![{f.stem}]({rel})", ""]
+
+    if vs is not None:
+        lines += _vs_section(run_dir, records, scen, Path(vs))
+
+    out = run_dir / REPORT_FILE
+    out.write_text("\n".join(lines).rstrip() + "\n")
+    return out

@@ -1,0 +1,352 @@
+"""The experiment runner: crash-safe appends, resume, determinism, faults.
+
+Trials here are fake and fast (`fake_trial` derives a SPEC §5-shaped record
+from the seed alone), so the tests exercise the runner — process pool,
+jsonl writing, torn-line recovery, resume, sim_error handling, SIGKILL and
+Ctrl-C — and not the simulator. The fakes are module-level so that spawned
+workers can unpickle them (they import this module by name).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from catchthrow import experiment
+from catchthrow.config import dump_scenario, load_scenario, with_overrides
+from catchthrow.experiment import (
+    ExperimentError,
+    load_records,
+    read_records,
+    run_experiment,
+    strip_wall_clock,
+)
+
+TESTS_DIR = Path(__file__).resolve().parent
+SRC_DIR = Path(experiment.__file__).resolve().parents[1]
+N = 12
+BASE = 300
+
+
+@dataclass
+class FakeResult:
+    record: dict
+    trace: dict
+
+
+def fake_trial(scenario, seed: int) -> FakeResult:
+    """A deterministic record from (scenario, seed); wall-clock fields vary per call."""
+    rng = random.Random(seed)
+    caught = rng.random() < 0.85
+    target = scenario.target_position_m().tolist()
+    t_detect, t_c = 0.2, 0.2 + rng.uniform(0.45, 0.55)
+    landing = None
+    err = None
+    release = None
+    failure = None
+    if caught:
+        t_r = t_c + 0.25
+        err = rng.uniform(0.0, 0.06)
+        release = {"t_r_s": t_r, "q_r": [0.1] * 7, "qd_r": [0.2] * 7}
+        landing = {"point_m": [target[0] + err, target[1], target[2] + 0.035], "t_s": t_r + 0.6}
+        if err > scenario.target.tolerance_m:
+            failure = {"reason": "landing_error", "message": f"{err * 1e3:.1f} mm"}
+    else:
+        failure = {"reason": "perception_latency", "message": "late"}
+    phases = [{"name": "PRE_GRASP", "t_start_s": t_detect, "t_end_s": t_c}] if caught else []
+    if caught:
+        phases.append({"name": "THROW", "t_start_s": t_c, "t_end_s": t_c + 0.25})
+    record = {
+        "seed": seed,
+        "scenario": scenario.name,
+        "planner": scenario.throw.planner,
+        "mode": scenario.simulation.fidelity,
+        "perception": scenario.perception.mode,
+        "launch": {"position_m": [3.8, 0.0, 1.0], "velocity_mps": [-6.0, rng.uniform(-1, 1), 2.5]},
+        "fsm": [{"state": "PRE_GRASP", "t_s": t_detect}],
+        "caught": caught,
+        "t_c_s": t_c if caught else None,
+        "q_c": np.full(7, 0.01 * seed) if caught else None,  # numpy: the runner converts
+        "qd_c": [0.0] * 7 if caught else None,
+        "transition_latency_s": time.perf_counter() % 1e-3,  # wall clock: differs per run
+        "release": release,
+        "landing": landing,
+        "target_m": target,
+        "landing_error_m": err,
+        "success": caught and failure is None,
+        "failure": failure,
+        "phases": phases,
+        "phase_durations_s": {p["name"]: p["t_end_s"] - p["t_start_s"] for p in phases},
+        "cycle_time_s": (t_c + 0.25 - t_detect) if caught else None,
+        "c1_joint_velocity_jump": 0.0,
+        "peak_ee_accel_mps2": np.float64(rng.uniform(100, 3000)),
+        "gamma": rng.uniform(0.2, 0.4) if caught else float("nan"),  # NaN → null
+        "max_joint_speed_ratio": rng.uniform(0.5, 0.9),
+        "max_torque_ratio": rng.uniform(0.1, 0.3),
+        "wall_time_s": time.perf_counter(),
+    }
+    trace = {"t_s": np.arange(4) * 1e-3, "q_rad": np.full((4, 7), float(seed))}
+    return FakeResult(record=record, trace=trace)
+
+
+def slow_fake_trial(scenario, seed: int) -> FakeResult:
+    time.sleep(0.12)
+    return fake_trial(scenario, seed)
+
+
+def raising_trial(scenario, seed: int) -> FakeResult:
+    if seed == BASE + 3:
+        raise RuntimeError("the integrator diverged")
+    return fake_trial(scenario, seed)
+
+
+def crashing_trial(scenario, seed: int) -> FakeResult:
+    if seed == BASE + 5:
+        os._exit(3)  # the worker dies as in a segfault inside the simulator
+    return fake_trial(scenario, seed)
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(scenario_name="default")
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory, scenario):
+    """An uninterrupted run of N seeds with two workers."""
+    out = tmp_path_factory.mktemp("reference")
+    summary = run_experiment(
+        scenario, trials=N, base_seed=BASE, workers=2, out_dir=out, trial_fn=fake_trial, progress=False
+    )
+    return out, summary
+
+
+def _stripped(out_dir) -> list[dict]:
+    return [strip_wall_clock(r) for r in load_records(out_dir)]
+
+
+def _lines(path: Path) -> list[bytes]:
+    return path.read_bytes().split(b"\n")
+
+
+def _assert_valid_jsonl(out_dir: Path, n: int) -> list[dict]:
+    data = (out_dir / "trials.jsonl").read_bytes()
+    assert data.endswith(b"\n")
+    records = [json.loads(line) for line in data.decode().splitlines()]
+    seeds = [r["seed"] for r in records]
+    assert sorted(seeds) == list(range(BASE, BASE + n)), seeds  # each seed exactly once
+    return records
+
+
+def test_uninterrupted_run_writes_scenario_records_and_traces(reference, scenario):
+    out, summary = reference
+    assert (out / "scenario.yaml").read_text() == dump_scenario(scenario)
+    records = _assert_valid_jsonl(out, N)
+    assert summary.n_done == summary.n_new == N and summary.n_resumed == 0 and summary.complete
+    assert summary.n_success == sum(r["success"] for r in records)
+    loaded = load_records(out)
+    assert [r["seed"] for r in loaded] == list(range(BASE, BASE + N))
+    for r in loaded:
+        assert r["scenario"] == "default"
+        if r["caught"]:
+            assert r["q_c"] == pytest.approx([0.01 * r["seed"]] * 7)  # numpy array serialised
+        else:
+            assert r["gamma"] is None  # NaN → null: the file is strict JSON
+        trace = np.load(out / r["trace_path"])
+        assert np.all(trace["q_rad"] == r["seed"])
+
+
+def test_workers_1_and_2_give_identical_records(reference, scenario, tmp_path):
+    out2, _ = reference
+    run_experiment(scenario, trials=N, base_seed=BASE, workers=1, out_dir=tmp_path, trial_fn=fake_trial, progress=False)
+    one, two = _stripped(tmp_path), _stripped(out2)
+    assert one == two
+    # The wall-clock fields were really produced per run (they are what is stripped).
+    assert [r["wall_time_s"] for r in load_records(tmp_path)] != [r["wall_time_s"] for r in load_records(out2)]
+
+
+def test_resume_after_crash_with_torn_line(reference, scenario, tmp_path):
+    ref_dir, _ = reference
+    ref_lines = [line for line in _lines(ref_dir / "trials.jsonl") if line]
+    # A "crashed" run: the scenario file, half the records (in completion
+    # order, not seed order), then a torn partial line.
+    (tmp_path / "scenario.yaml").write_text(dump_scenario(scenario))
+    rng = random.Random(1)
+    half = rng.sample(ref_lines, N // 2)
+    torn = ref_lines[0] if ref_lines[0] not in half else [x for x in ref_lines if x not in half][0]
+    (tmp_path / "trials.jsonl").write_bytes(b"\n".join(half) + b"\n" + torn[: len(torn) // 2])
+    assert len(read_records(tmp_path / "trials.jsonl")) == N // 2  # reader ignores the torn tail
+
+    summary = run_experiment(
+        scenario, trials=N, base_seed=BASE, workers=2, out_dir=tmp_path, trial_fn=fake_trial, progress=False
+    )
+    assert summary.n_resumed == N // 2 and summary.n_new == N - N // 2 and summary.n_done == N
+    _assert_valid_jsonl(tmp_path, N)
+    assert _stripped(tmp_path) == _stripped(ref_dir)
+
+    # A third run has nothing left to do and leaves the file as it is.
+    before = (tmp_path / "trials.jsonl").read_bytes()
+    again = run_experiment(
+        scenario, trials=N, base_seed=BASE, workers=2, out_dir=tmp_path, trial_fn=fake_trial, progress=False
+    )
+    assert again.n_new == 0 and again.n_resumed == N
+    assert (tmp_path / "trials.jsonl").read_bytes() == before
+
+
+def test_more_trials_extend_a_finished_run(reference, scenario, tmp_path):
+    # workers=0 runs in this process: the same records as a pool.
+    run_experiment(scenario, trials=5, base_seed=BASE, workers=0, out_dir=tmp_path, trial_fn=fake_trial, progress=False)
+    s = run_experiment(
+        scenario, trials=N, base_seed=BASE, workers=2, out_dir=tmp_path, trial_fn=fake_trial, progress=False
+    )
+    assert (s.n_resumed, s.n_new) == (5, N - 5)
+    assert _stripped(tmp_path) == _stripped(reference[0])
+
+
+def test_trial_that_raises_is_a_sim_error_and_the_batch_goes_on(scenario, tmp_path):
+    summary = run_experiment(
+        scenario, trials=N, base_seed=BASE, workers=2, out_dir=tmp_path, trial_fn=raising_trial, progress=False
+    )
+    records = {r["seed"]: r for r in _assert_valid_jsonl(tmp_path, N)}
+    bad = records[BASE + 3]
+    assert bad["failure"]["reason"] == "sim_error"
+    assert "RuntimeError: the integrator diverged" in bad["failure"]["message"]
+    assert bad["success"] is False and bad["caught"] is False
+    assert bad["scenario"] == "default" and bad["planner"] == "uct"
+    assert summary.n_sim_error == 1
+    good = fake_trial(scenario, BASE + 4).record
+    assert records[BASE + 4]["landing_error_m"] == good["landing_error_m"]
+
+
+def test_worker_that_dies_is_a_sim_error_and_the_batch_goes_on(scenario, tmp_path):
+    run_experiment(
+        scenario, trials=6, base_seed=BASE, workers=2, out_dir=tmp_path, trial_fn=crashing_trial, progress=False
+    )
+    data = (tmp_path / "trials.jsonl").read_bytes()
+    records = {r["seed"]: r for r in map(json.loads, data.decode().splitlines())}
+    assert sorted(records) == list(range(BASE, BASE + 6))
+    assert records[BASE + 5]["failure"]["reason"] == "sim_error"
+    assert "worker process died" in records[BASE + 5]["failure"]["message"]
+    others = [r for s, r in records.items() if s != BASE + 5]
+    assert all((r["failure"] or {}).get("reason") != "sim_error" for r in others)
+
+
+def test_workers_load_the_scenario_they_are_given(scenario, tmp_path):
+    seq = with_overrides(scenario, throw={"planner": "sequential"}, target={"tolerance_m": 0.02})
+    run_experiment(seq, trials=4, base_seed=BASE, workers=2, out_dir=tmp_path, trial_fn=fake_trial, progress=False)
+    for r in load_records(tmp_path):
+        assert r["planner"] == "sequential"
+        if r["landing_error_m"] is not None and r["landing_error_m"] > 0.02:
+            assert r["failure"]["reason"] == "landing_error"
+
+
+def test_different_scenario_in_same_dir_is_refused(scenario, tmp_path):
+    run_experiment(scenario, trials=2, base_seed=BASE, workers=0, out_dir=tmp_path, trial_fn=fake_trial, progress=False)
+    before = (tmp_path / "trials.jsonl").read_bytes()
+    other = with_overrides(scenario, throw={"planner": "sequential"})
+    with pytest.raises(ExperimentError, match="throw.planner"):
+        run_experiment(
+            other, trials=4, base_seed=BASE, workers=0, out_dir=tmp_path, trial_fn=fake_trial, progress=False
+        )
+    assert (tmp_path / "trials.jsonl").read_bytes() == before
+
+
+def test_corrupt_line_in_the_middle_is_refused(scenario, tmp_path):
+    run_experiment(scenario, trials=3, base_seed=BASE, workers=0, out_dir=tmp_path, trial_fn=fake_trial, progress=False)
+    lines = _lines(tmp_path / "trials.jsonl")
+    (tmp_path / "trials.jsonl").write_bytes(lines[0] + b"\n{not json\n" + lines[1] + b"\n")
+    with pytest.raises(ExperimentError, match="line 2"):
+        run_experiment(
+            scenario, trials=3, base_seed=BASE, workers=0, out_dir=tmp_path, trial_fn=fake_trial, progress=False
+        )
+
+
+def _runner_code(out_dir: Path, n: int) -> str:
+    return textwrap.dedent(
+        f"""
+        import sys
+        sys.path.insert(0, {str(TESTS_DIR)!r})
+        from catchthrow.config import load_scenario
+        from catchthrow.experiment import ExperimentInterrupted, run_experiment
+        from test_experiment import slow_fake_trial
+        if __name__ == "__main__":
+            try:
+                run_experiment(load_scenario(scenario_name="default"), trials={n}, base_seed={BASE},
+                               workers=2, out_dir={str(out_dir)!r}, trial_fn=slow_fake_trial, progress=True)
+            except ExperimentInterrupted as e:
+                print("INTERRUPTED", e.summary.n_done, flush=True)
+                sys.exit(130)
+        """
+    )
+
+
+def _start_runner(out_dir: Path, n: int) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(SRC_DIR), os.environ.get("PYTHONPATH", "")]))
+    return subprocess.Popen(
+        [sys.executable, "-c", _runner_code(out_dir, n)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,  # its own process group: we can kill it and its workers
+    )
+
+
+def _wait_for_lines(path: Path, k: int, proc: subprocess.Popen, timeout_s: float = 20.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if path.exists() and path.read_bytes().count(b"\n") >= k:
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"runner exited early: {proc.stderr.read().decode()[-2000:]}")
+        time.sleep(0.02)
+    pytest.fail(f"no {k} lines in {path} after {timeout_s} s")
+
+
+def test_sigkill_mid_run_then_resume(reference, scenario, tmp_path):
+    proc = _start_runner(tmp_path, N)
+    try:
+        _wait_for_lines(tmp_path / "trials.jsonl", 4, proc)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers, like a power cut
+        proc.wait(timeout=10)
+    killed_at = read_records(tmp_path / "trials.jsonl")
+    assert 4 <= len(killed_at) < N
+
+    summary = run_experiment(
+        scenario, trials=N, base_seed=BASE, workers=2, out_dir=tmp_path, trial_fn=fake_trial, progress=False
+    )
+    assert summary.n_resumed == len(killed_at)
+    _assert_valid_jsonl(tmp_path, N)
+    assert _stripped(tmp_path) == _stripped(reference[0])  # same as the uninterrupted run
+
+
+def test_ctrl_c_stops_cleanly_and_leaves_a_valid_file(scenario, tmp_path):
+    n = 20
+    proc = _start_runner(tmp_path, n)
+    try:
+        _wait_for_lines(tmp_path / "trials.jsonl", 3, proc)
+        os.kill(proc.pid, signal.SIGINT)  # Ctrl-C reaches the parent
+        out, err = proc.communicate(timeout=15)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+    assert proc.returncode == 130, err.decode()[-2000:]
+    assert b"INTERRUPTED" in out
+    data = (tmp_path / "trials.jsonl").read_bytes()
+    assert data.endswith(b"\n")
+    partial = [json.loads(line) for line in data.decode().splitlines()]
+    assert 3 <= len(partial) < n and len({r["seed"] for r in partial}) == len(partial)
+    run_experiment(scenario, trials=n, base_seed=BASE, workers=1, out_dir=tmp_path, trial_fn=fake_trial, progress=False)
+    _assert_valid_jsonl(tmp_path, n)
