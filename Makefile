@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test test-fast lint clean
+.PHONY: run test test-fast lint clean chromium
 
 $(PY):
 	$(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -16,6 +16,7 @@ $(STAMP): $(PY) pyproject.toml
 
 run: $(STAMP)
 	$(VENV)/bin/catchthrow experiment --scenario_name default --trials 150 --seed 300 --out runs/default
+	$(VENV)/bin/catchthrow trial --seed 300 --out runs/default/representative --html
 	$(VENV)/bin/catchthrow report runs/default
 	@echo "Report: runs/default/report.md"
 
