@@ -97,7 +97,6 @@ def cmd_feasibility(args) -> int:
 
 
 def cmd_trial(args) -> int:
-    from catchthrow.config import dump_scenario
     from catchthrow.trial_output import write_trial
 
     scenario = _scenario(args, throw={"planner": args.planner, "order": args.order})
@@ -105,7 +104,6 @@ def cmd_trial(args) -> int:
     if out.exists() and not out.is_dir():
         raise BadInput(f"--out: {out} exists and is not a directory")
     record = write_trial(scenario, args.seed, out, html=args.html, graphviz=args.graphviz)
-    del dump_scenario
     status = "success" if record["success"] else f"failed ({record['failure']['reason']}: {record['failure']['message']})"
     print(f"trial seed {args.seed} on {scenario.name}: {status}")
     if record.get("landing_error_m") is not None:
@@ -181,10 +179,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vs", help="another run directory to compare on common seeds")
     p.set_defaults(func=cmd_report)
     return parser
-
-
-class _Parser(argparse.ArgumentParser):
-    pass
 
 
 def main(argv=None) -> int:
