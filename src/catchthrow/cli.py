@@ -33,22 +33,17 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args, **overrides):
-    from catchthrow.config import ScenarioError, load_scenario
+    """The layered scenario, then flag overrides (e.g. --planner), validated."""
+    from catchthrow.config import ScenarioError, load_scenario, validate, with_overrides
 
-    text = args.scenario_text or ""
-    extra = []
-    for section, fields in overrides.items():
-        body = ", ".join(f"{k}: {json.dumps(v)}" for k, v in fields.items() if v is not None)
-        if body:
-            extra.append(f"{section}: {{{body}}}")
     try:
         scenario = load_scenario(
-            scenario_file=args.scenario_file, scenario_name=args.scenario_name, scenario_text=text or None
+            scenario_file=args.scenario_file, scenario_name=args.scenario_name, scenario_text=args.scenario_text or None
         )
-        for e in extra:
-            from catchthrow.config import _apply, validate
-
-            scenario = _apply(scenario, e, "command line")
+        given = {section: {k: v for k, v in fields.items() if v is not None} for section, fields in overrides.items()}
+        given = {section: fields for section, fields in given.items() if fields}
+        if given:
+            scenario = with_overrides(scenario, **given)
             validate(scenario)
         return scenario
     except ScenarioError as e:

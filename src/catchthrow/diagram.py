@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.math import RigidTransform
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Saturation

@@ -142,7 +142,7 @@ class _PiecewisePolynomial:
             t, values = self._segment_values(derivative)
             excess = np.abs(values) - limit[None, None, :]
             worst = excess.max(axis=1)  # (K, J)
-            for k, j in zip(*np.nonzero(worst > tolerance)):
+            for k, j in zip(*np.nonzero(worst > tolerance), strict=True):
                 i = int(np.argmax(excess[k, :, j]))
                 violations.append(
                     LimitViolation(

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from catchthrow import ballistics, kinematics
+from catchthrow import ballistics
 from catchthrow.hermite import CubicHermiteTrajectory
 from catchthrow.ik import min_norm_joint_velocity, solve_catch_ik
 from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS

@@ -11,6 +11,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
 from catchthrow import ballistics, kinematics
@@ -55,9 +58,6 @@ def run_trial(scenario: Scenario, seed: int) -> TrialResult:
     plant.SetVelocities(ctx, station.iiwa, np.zeros(7))
     half = scenario.gripper.open_width_m / 2
     plant.SetPositions(ctx, station.wsg, [half, half])
-    from pydrake.math import RigidTransform
-    from pydrake.multibody.math import SpatialVelocity
-
     plant.SetFreeBodyPose(ctx, station.ball_body, RigidTransform(launch.position_m))
     plant.SetFreeBodySpatialVelocity(ctx, station.ball_body, SpatialVelocity(np.zeros(3), launch.velocity_mps))
 
@@ -151,7 +151,6 @@ def build_record(scenario, seed, launch, design, fsm, monitor, trace, error) -> 
         "cycle_time_s": cycle,
         **metrics,
         "trace_path": "trace.npz",
-        "scenario_yaml_sha": None,
     }
 
 
@@ -178,7 +177,7 @@ def _phases(scenario, fsm, landing) -> list[dict]:
 
 
 def _metrics(scenario, fsm, trace) -> dict:
-    t, q, qd = trace["t_s"], trace["q_rad"], trace["qd_radps"]
+    t, qd = trace["t_s"], trace["qd_radps"]
     out = {
         "c1_joint_velocity_jump": None,
         "peak_ee_accel_mps2": None,
@@ -209,10 +208,8 @@ def _metrics(scenario, fsm, trace) -> dict:
     ts = np.linspace(traj.start_time_s, traj.end_time_s, 121)
     Q, QD, QDD = traj.position(ts), traj.velocity(ts), traj.acceleration(ts)
     peak = 0.0
-    from pydrake.multibody.tree import MultibodyForces
-
     forces = MultibodyForces(plant)
-    for qi, qdi, qddi in zip(Q, QD, QDD):
+    for qi, qdi, qddi in zip(Q, QD, QDD, strict=True):
         plant.SetPositions(ctx, qi)
         plant.SetVelocities(ctx, qdi)
         plant.CalcForceElementsContribution(ctx, forces)

@@ -26,7 +26,6 @@ REPLAN_SHIFT_M = 0.005
 class SelectorState:
     plan: CatchPlan | NoCatch | None = None
     calls: int = 0
-    first_prediction_t_s: float | None = None
 
 
 class GraspSelector(LeafSystem):
@@ -47,8 +46,6 @@ class GraspSelector(LeafSystem):
         if prediction is None:
             return
         t = context.get_time()
-        if s.first_prediction_t_s is None:
-            s = SelectorState(plan=s.plan, calls=s.calls, first_prediction_t_s=t)
         plan = s.plan
         if isinstance(plan, NoCatch):
             return
@@ -78,7 +75,7 @@ class GraspSelector(LeafSystem):
         if isinstance(new, NoCatch) and isinstance(plan, CatchPlan):
             new = plan  # keep the plan we have rather than give up
         state.get_mutable_abstract_state(self._state).set_value(
-            SelectorState(plan=new, calls=s.calls + 1, first_prediction_t_s=s.first_prediction_t_s)
+            SelectorState(plan=new, calls=s.calls + 1)
         )
 
     def _calc_plan(self, context, output):

@@ -127,7 +127,7 @@ class MotionPlanner(LeafSystem):
     def width_at(self, fsm: FsmState, t: float) -> float:
         """Open, closed from t_c, first-order-hold ramp open over Δt_g from t_r."""
         g = self._scenario.gripper
-        if fsm.t_c_s is None or fsm.mode == Mode.FAILED and fsm.throw is None:
+        if fsm.t_c_s is None or (fsm.mode == Mode.FAILED and fsm.throw is None):
             return g.open_width_m
         if fsm.throw is None or t < fsm.throw.t_release_s:
             return g.closed_width_m
