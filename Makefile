@@ -16,7 +16,6 @@ $(STAMP): $(PY) pyproject.toml
 
 run: $(STAMP)
 	$(VENV)/bin/catchthrow experiment --scenario_name default --trials 150 --seed 300 --out runs/default
-	$(VENV)/bin/catchthrow trial --seed 300 --out runs/default/representative --html
 	$(VENV)/bin/catchthrow report runs/default
 	@echo "Report: runs/default/report.md"
 

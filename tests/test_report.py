@@ -16,7 +16,7 @@ import yaml
 
 from catchthrow import stats
 from catchthrow.experiment import load_records
-from catchthrow.report import compare, summarize, write_report
+from catchthrow.report import compare, representative_record, summarize, write_report
 
 TARGET = [1.3, 0.0, 0.0]
 TOL = 0.041
@@ -197,10 +197,6 @@ def test_summary_numbers_from_hand_made_records():
 def test_report_tables_on_hand_made_jsonl(tmp_path):
     # A torn last line (a crash mid-write) must not count.
     run = _write_run(tmp_path / "run", RECORDS, torn=b'{"seed": 11, "caught": tr')
-    rep = tmp_path / "run" / "representative"
-    rep.mkdir()
-    for name in ("fig5_ee_velocity.png", "fig4_fsm.png", "notes.png"):
-        (rep / name).write_bytes(b"\x89PNG\r\n\x1a\n")
     path = write_report(run)
     assert path == run / "report.md"
     md = path.read_text()
@@ -234,11 +230,10 @@ def test_report_tables_on_hand_made_jsonl(tmp_path):
     assert _row(md, "Simulation error")[2] == "1"
     assert _row(md, "**Total failed**")[2] == "**4**"
 
-    # Figures: the scatter is a real PNG; representative figures linked, sorted, fig*.png only.
+    # Figures: the scatter is a real PNG; hand-made records have no traces, so no representative trial.
     assert (run / "landing_scatter.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "![Landing points relative to the target](landing_scatter.png)" in md
-    links = re.findall(r"\]\((representative/[^)]+)\)", md)
-    assert links == ["representative/fig4_fsm.png", "representative/fig5_ee_velocity.png"]
+    assert "Representative trial" not in md
     assert "Side by side" not in md
 
 
@@ -287,3 +282,27 @@ def test_report_of_an_empty_or_missing_run(tmp_path):
     md = write_report(run).read_text()
     assert _row(md, "Overall success")[1] == "— (0/0)"
     assert "tolerance assumed 41 mm" in md
+
+
+@pytest.mark.slow
+def test_report_draws_the_representative_trial_from_a_real_run(tmp_path):
+    from catchthrow.config import load_scenario
+    from catchthrow.experiment import run_experiment
+
+    scenario = load_scenario(scenario_name="default")
+    run_experiment(scenario, trials=3, base_seed=300, workers=0, out_dir=tmp_path, progress=False)
+    records = {r["seed"]: r for r in load_records(tmp_path)}
+    md = write_report(tmp_path).read_text()
+    rep = representative_record(list(records.values()))
+    assert rep is not None
+    successes = sorted(s for s, r in records.items() if r["success"])
+    if successes:
+        assert rep["seed"] == successes[0]
+    assert f"Seed {rep['seed']} (" in md
+    links = re.findall(r"\]\((representative/[^)]+)\)", md)
+    assert "representative/replay.html" in links
+    figs = [x for x in links if x.endswith(".png")]
+    assert len(figs) == 5
+    for rel in figs:
+        assert (tmp_path / rel).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "<html" in (tmp_path / "representative" / "replay.html").read_text()[:2000].lower()

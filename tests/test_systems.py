@@ -7,7 +7,7 @@ from pydrake.systems.analysis import Simulator
 from catchthrow import kinematics
 from catchthrow.config import load_scenario
 from catchthrow.fsm import Mode
-from catchthrow.intercept import BallPrediction, CatchPlan, NoCatch
+from catchthrow.intercept import BallPrediction, CatchPlan, NoCatch, plan_catch, reachable_times
 from catchthrow.launcher import nominal_launch
 from catchthrow.limits import VELOCITY_LIMIT_RADPS
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
@@ -15,6 +15,7 @@ from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import FINGER_FORCE_LIMIT_N, GripperController
 from catchthrow.systems.planner import MotionPlanner
 from catchthrow.throw_design import load_design
+from catchthrow.throw_planning import throw_speed_ratio_fn
 
 
 @pytest.fixture(scope="module")
@@ -110,14 +111,65 @@ def test_planner_idle_until_detected_then_pre_grasp(scenario, design):
     assert planner.GetOutputPort("desired_width").Eval(ctx)[0] == scenario.gripper.open_width_m
 
 
-def test_planner_fails_with_the_selectors_reason(scenario, design):
+@pytest.mark.parametrize("reason", ["workspace_boundary", "perception_latency"])
+def test_planner_fails_with_the_selectors_reason(scenario, design, reason):
     planner, sim, ctx = _planner(scenario, design)
     q = design.q_ready_rad
     far = kinematics.point_position(q) + [1.0, 0, 0]
-    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=NoCatch("workspace_boundary", "out of reach"), q=q, qd=np.zeros(7), ball_p=far)
+    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=NoCatch(reason, "why"), q=q, qd=np.zeros(7), ball_p=far)
     sim.AdvanceTo(0.01)
     fsm = planner.fsm(ctx)
-    assert fsm.mode == Mode.FAILED and fsm.failure == "workspace_boundary"
+    assert fsm.mode == Mode.FAILED and fsm.failure == reason and fsm.failure_message == "why"
+    assert [s for s, _ in fsm.log] == ["PRE_GRASP", "FAILED"]
+
+
+def _plan_first_catch(scenario, design, t_now_s, q_now_rad=None):
+    launch = nominal_launch(scenario)
+    c = scenario.catch
+    return plan_catch(
+        BallPrediction(0.0, launch.position_m, launch.velocity_mps),
+        t_now_s=t_now_s,
+        q_now_rad=design.q_ready_rad if q_now_rad is None else q_now_rad,
+        qd_now_radps=np.zeros(7),
+        base_m=scenario.base_position_m(),
+        ee_velocity_fraction=c.ee_velocity_fraction,
+        min_lead_s=c.min_lead_s,
+        speed_fraction_max=c.speed_fraction_max,
+        intercept_samples=c.intercept_samples,
+        rng=np.random.default_rng(0),
+        q_ready_rad=design.q_ready_rad,
+    )
+
+
+def test_a_prediction_that_comes_too_late_is_perception_latency(scenario, design):
+    on_time = _plan_first_catch(scenario, design, scenario.perception.delay_s)
+    assert isinstance(on_time, CatchPlan)
+    base = scenario.base_position_m()
+    launch = nominal_launch(scenario)
+    zone = reachable_times(BallPrediction(0.0, launch.position_m, launch.velocity_mps), base, 0.0, 2.0)
+    # Known only just before the ball leaves the zone: no time left to plan.
+    late = _plan_first_catch(scenario, design, zone[-1] - 0.5 * scenario.catch.min_lead_s)
+    assert isinstance(late, NoCatch) and late.reason == "perception_latency"
+    assert "before the earliest reachable intercept" in late.message
+    # Known in time, but the arm faces away (joint 1 turned by 2 rad): it
+    # cannot swing round before the ball has gone, at rated speed.
+    away = design.q_ready_rad.copy()
+    away[0] -= 2.0
+    rushed = _plan_first_catch(scenario, design, zone[0] - scenario.catch.min_lead_s, q_now_rad=away)
+    assert isinstance(rushed, NoCatch) and rushed.reason == "perception_latency"
+    assert "of rated joint speed" in rushed.message
+
+
+def test_planner_fails_a_ball_that_leaves_the_hand_as_grasp_slip(scenario, design):
+    q_c, qd_c = _throwable_catch_state(scenario, design)
+    planner, sim, ctx = _confirm(scenario, design, q_c, qd_c)
+    assert planner.fsm(ctx).mode == Mode.THROW
+    p_held = kinematics.point_position(q_c) + scenario.base_position_m()
+    planner.GetInputPort("ball_state").FixValue(ctx, _ball_state(p_held + [0, 0, -0.2], [0, 0, -2]))
+    sim.AdvanceTo(0.02)
+    fsm = planner.fsm(ctx)
+    assert fsm.mode == Mode.FAILED and fsm.failure == "grasp_slip"
+    assert "200 mm from the held position" in fsm.failure_message
 
 
 def test_planner_fails_a_missed_ball(scenario, design):
@@ -139,8 +191,16 @@ def _confirm(scenario, design, q_c, qd_c):
     return planner, sim, ctx
 
 
+def _throwable_catch_state(scenario, design):
+    """The design catch state whose uct throw is gentlest."""
+    ratio = throw_speed_ratio_fn(scenario, design)
+    q_c, qd_c = min(design.catch_states, key=lambda s: ratio(*s))
+    assert ratio(q_c, qd_c) <= 1.0
+    return q_c, qd_c
+
+
 def test_planner_confirms_grasp_and_throws_without_a_gap(scenario, design):
-    q_c, qd_c = design.catch_states[0]
+    q_c, qd_c = _throwable_catch_state(scenario, design)
     planner, sim, ctx = _confirm(scenario, design, q_c, qd_c)
     fsm = planner.fsm(ctx)
     assert [s for s, _ in fsm.log] == ["PRE_GRASP", "GRASP_SUCCESS", "THROW"], fsm.failure_message

@@ -102,12 +102,18 @@ class Gripper:
         closed_width_m: finger opening when closed on the ball (paper: 56 mm).
         release_ramp_s: first-order-hold opening ramp Δt_g at t_r.
         finger_speed_mps: closing speed of each finger.
+        grip_force_n: force each finger presses on the ball (WSG 50: 80 N).
+        friction_coefficient: finger–ball friction (rubber on felt).
+            In `kinematic` fidelity the held ball slips when carrying it
+            needs more than 2 μ F_grip: m ‖a_ball − g‖ > 2 μ F_grip.
     """
 
     open_width_m: float = 0.110
     closed_width_m: float = 0.056
     release_ramp_s: float = 0.010
     finger_speed_mps: float = 0.42
+    grip_force_n: float = 80.0
+    friction_coefficient: float = 0.8
 
 
 @dc.dataclass
@@ -127,6 +133,13 @@ class Catch:
             motion may use.
         intercept_samples: candidate intercept times examined per plan.
         selector_seed: seed of the grasp selector (paper: 300).
+        ready_shoulder_distance_m: the arm waits with the ball point where
+            the nominal ball path first comes this close to the shoulder.
+            Chosen with `benchmarks/ready_posture_sweep.py` on 60 launches
+            disjoint from the trial and design seeds (20000–20059): caught /
+            caught with a throwable uct catch state = 26/21 at 0.6 m, 50/35
+            at 0.7, 52/1 at 0.8, 53/12 at 0.9. Farther out catches more, but
+            the fixed release state then suits fewer of the catches.
     """
 
     epsilon_c_m: float = 0.05
@@ -137,6 +150,7 @@ class Catch:
     speed_fraction_max: float = 0.95
     intercept_samples: int = 24
     selector_seed: int = 300
+    ready_shoulder_distance_m: float = 0.7
 
 
 @dc.dataclass
@@ -149,7 +163,9 @@ class Throw:
         release_offset_s: t_r - t_c (paper: 0.45 s).
         final_offset_s: t_f - t_c (paper: 0.60 s).
         release_speed_fraction_max: the offline release state may use at most
-            this fraction of rated joint speed.
+            this fraction of rated joint speed (the design minimises the
+            throw's peak, which is never below the release speed; a lower
+            cap forces a longer path to q_r and a higher peak).
         sequential_rest_s: the baseline's rest between stop and throw.
     """
 
@@ -157,7 +173,7 @@ class Throw:
     order: str = "cubic"
     release_offset_s: float = 0.45
     final_offset_s: float = 0.60
-    release_speed_fraction_max: float = 0.8
+    release_speed_fraction_max: float = 0.95
     sequential_rest_s: float = 0.300
 
 
@@ -414,9 +430,15 @@ def validate(s: Scenario, *, check_reach: bool = True) -> None:
     _require(0.0 <= G.closed_width_m < G.open_width_m, "gripper.closed_width_m", G.closed_width_m, f"0 ≤ w < open_width_m ({G.open_width_m})")
     _require(0.0 < G.release_ramp_s <= 0.2, "gripper.release_ramp_s", G.release_ramp_s, "0 < Δt_g ≤ 0.2 s")
     _require(0.0 < G.finger_speed_mps <= 1.0, "gripper.finger_speed_mps", G.finger_speed_mps, "0 < v ≤ 1 m/s")
+    _require(0.0 < G.grip_force_n <= 80.0, "gripper.grip_force_n", G.grip_force_n, "0 < F ≤ 80 N (WSG 50)")
+    _require(0.0 < G.friction_coefficient <= 2.0, "gripper.friction_coefficient", G.friction_coefficient, "0 < μ ≤ 2")
     C = s.catch
     _require(0.0 < C.epsilon_c_m <= 0.2, "catch.epsilon_c_m", C.epsilon_c_m, "0 < ε_c ≤ 0.2 m")
     _require(0.0 <= C.ee_velocity_fraction <= 1.0, "catch.ee_velocity_fraction", C.ee_velocity_fraction, "0 to 1")
+    _require(
+        0.3 <= C.ready_shoulder_distance_m <= 1.05, "catch.ready_shoulder_distance_m", C.ready_shoulder_distance_m,
+        "0.3 to 1.05 m (inside the reach)",
+    )
     _require(0.0 < C.min_lead_s <= 2.0, "catch.min_lead_s", C.min_lead_s, "0 < t ≤ 2 s")
     _require(0.001 <= C.replan_period_s <= 1.0, "catch.replan_period_s", C.replan_period_s, "0.001 to 1 s")
     _require(0.0 <= C.commit_before_intercept_s <= 1.0, "catch.commit_before_intercept_s", C.commit_before_intercept_s, "0 to 1 s")

@@ -1,6 +1,8 @@
 """Wires the catch-to-throw diagram (paper §4A): station, ball trajectory
 predictor, grasp selector, motion planner (FSM), inverse dynamics controller
-(kp = 300, ki = 1, kd = 20), gripper controller. The simulation monitor is a
+(kp = 300, ki = 1, kd = 20) with the reference acceleration fed forward
+(computed torque; without it the PD's ζ ≈ 0.58 overshoots the planned joint
+speed by ~10 %), gripper controller. The simulation monitor is a
 simulator callback (systems/monitor.py), as in the paper.
 
 The camera / point-cloud subsystem takes the predictor's place when
@@ -26,6 +28,7 @@ from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import GripperController
 from catchthrow.systems.planner import MotionPlanner
 from catchthrow.systems.station import Station, add_station, parse_robot
+from catchthrow.throw_planning import throw_speed_ratio_fn
 
 # The WSG 50 and ball as one payload on the flange, for the controller's model.
 GRIPPER_MASS_KG = 1.3
@@ -81,7 +84,11 @@ def build_diagram(scenario: Scenario, design, trial_seed: int) -> CatchThrowDiag
     selector = builder.AddNamedSystem(
         "grasp_selector",
         GraspSelector(
-            catch=scenario.catch, base_m=scenario.base_position_m(), q_ready_rad=design.q_ready_rad, trial_seed=trial_seed
+            catch=scenario.catch,
+            base_m=scenario.base_position_m(),
+            q_ready_rad=design.q_ready_rad,
+            trial_seed=trial_seed,
+            throw_speed_ratio=throw_speed_ratio_fn(scenario, design),
         ),
     )
     builder.Connect(predictor.GetOutputPort("prediction"), selector.GetInputPort("prediction"))
@@ -99,11 +106,14 @@ def build_diagram(scenario: Scenario, design, trial_seed: int) -> CatchThrowDiag
     controller = builder.AddNamedSystem(
         "inverse_dynamics_controller",
         InverseDynamicsController(
-            make_control_plant(scenario), np.full(n, c.kp), np.full(n, c.ki), np.full(n, c.kd), False
+            make_control_plant(scenario), np.full(n, c.kp), np.full(n, c.ki), np.full(n, c.kd), True
         ),
     )
     builder.Connect(plant.get_state_output_port(station.iiwa), controller.get_input_port_estimated_state())
     builder.Connect(planner.GetOutputPort("iiwa_desired_state"), controller.get_input_port_desired_state())
+    builder.Connect(
+        planner.GetOutputPort("iiwa_desired_acceleration"), controller.get_input_port_desired_acceleration()
+    )
     torque_limit = builder.AddNamedSystem("torque_limit", Saturation(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM))
     builder.Connect(controller.get_output_port_control(), torque_limit.get_input_port())
     builder.Connect(torque_limit.get_output_port(), plant.get_actuation_input_port(station.iiwa))

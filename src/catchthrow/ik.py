@@ -42,15 +42,18 @@ def solve_catch_ik(
     q_posture_rad: np.ndarray,
     *,
     max_iterations: int = 150,
-    position_tolerance_m: float = 1e-4,
-    axis_tolerance_rad: float = 1e-3,
+    position_tolerance_m: float = 1e-3,
+    axis_tolerance_rad: float = 1e-2,
     posture_gain: float = 0.05,
     damping: float = 1e-3,
 ) -> IkResult:
     """q with point_position(q) = p_target and gripper +y along approach_axis.
 
     All positions in the robot base frame. Joint limits (less a 3° margin)
-    are enforced by clamping each step.
+    are enforced by clamping each step. The tolerances (1 mm, 0.6°) are far
+    inside the catch's ε_c = 50 mm; the damped null-space posture pull leaves
+    a steady residual of ~0.2 mm, so a tighter tolerance rejects good
+    solutions.
     """
     y_des = np.asarray(approach_axis, float)
     y_des = y_des / np.linalg.norm(y_des)

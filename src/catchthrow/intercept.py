@@ -21,10 +21,6 @@ from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 # Seed for the ready-posture IK: elbow up, hand out towards the launcher side.
 _READY_SEED_RAD = np.array([1.0, 0.5, 0.2, -1.3, 0.9, -1.5, 0.0])
-# The ready posture holds the ball point this far from the shoulder, on the
-# nominal ball path: inside the reach, away from full stretch.
-READY_SHOULDER_DISTANCE_M = 0.6
-
 SHOULDER_HEIGHT_M = 0.36
 # The ball point can be at most ~1.1 m from the shoulder; keep clear of full
 # stretch (singular) and of the robot's own body.
@@ -32,6 +28,11 @@ MAX_REACH_M = 1.05
 MIN_REACH_M = 0.35
 MIN_HEIGHT_ABOVE_BASE_M = 0.15
 FOLLOW_THROUGH_S = 0.2
+# Throw-aware intercept choice: a planned catch whose throw would need more
+# than this share of rated joint speed leaves room for tracking error only
+# below it; such intercepts lose to any that stays under it.
+THROW_RATIO_TARGET = 0.97
+THROW_INFEASIBLE_PENALTY = 10.0
 
 
 @dataclass(frozen=True)
@@ -76,8 +77,9 @@ def reachable_times(prediction: BallPrediction, base_m, t_from_s: float, t_to_s:
     return t[ok]
 
 
-def ready_posture(prediction: BallPrediction, base_m) -> np.ndarray:
-    """Where the arm waits: ball point on the nominal path, palm facing the ball.
+def ready_posture(prediction: BallPrediction, base_m, shoulder_distance_m: float) -> np.ndarray:
+    """Where the arm waits: ball point on the nominal path where it first
+    comes within `shoulder_distance_m` of the shoulder, palm facing the ball.
 
     Derived from the scenario's nominal launch (not written by hand), so a
     pedestal or a moved launcher moves the ready posture with it.
@@ -86,7 +88,7 @@ def ready_posture(prediction: BallPrediction, base_m) -> np.ndarray:
     t = np.linspace(prediction.t0_s, prediction.t0_s + 2.0, 2001)
     p = prediction.position(t) - base_m[None, :]
     r = np.linalg.norm(p - np.array([0.0, 0.0, SHOULDER_HEIGHT_M]), axis=1)
-    inside = np.flatnonzero(r <= READY_SHOULDER_DISTANCE_M)
+    inside = np.flatnonzero(r <= shoulder_distance_m)
     i = inside[0] if inside.size else int(np.argmin(r))
     v = prediction.velocity(t[i])
     seed = _READY_SEED_RAD.copy()
@@ -118,12 +120,17 @@ def plan_catch(
     rng: np.random.Generator,
     q_ready_rad: np.ndarray,
     horizon_s: float = 2.0,
+    throw_speed_ratio=None,
 ) -> CatchPlan | NoCatch:
     """Best reachable intercept from the current planned arm state.
 
     The score is the catch motion's peak joint-speed ratio (lower is
     gentler), plus a small pull towards the ready posture so intercepts stay
-    in the zone the throw is planned from.
+    in the zone the throw is planned from. With `throw_speed_ratio`
+    (a function of the catch state (q_c, q̇_c) giving the peak joint-speed
+    ratio of the throw that would follow), intercepts whose throw stays
+    within rated speed are preferred: a catch that cannot be thrown on is
+    chosen only when no other can be reached.
     """
     base_m = np.asarray(base_m, float)
     in_zone = reachable_times(prediction, base_m, t_now_s, t_now_s + horizon_s)
@@ -164,6 +171,9 @@ def plan_catch(
             continue
         ratio = traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
         score = ratio + 0.05 * float(np.linalg.norm((ik.q_rad - q_ready_rad) / VELOCITY_LIMIT_RADPS))
+        if throw_speed_ratio is not None:
+            throw_ratio = throw_speed_ratio(ik.q_rad, qd_i)
+            score += throw_ratio + (THROW_INFEASIBLE_PENALTY if throw_ratio > THROW_RATIO_TARGET else 0.0)
         if score < best_score:
             best_score = score
             best = CatchPlan(

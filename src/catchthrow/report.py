@@ -1,9 +1,9 @@
 """The paper's Tables 3, 4, 5 (and a landing scatter) regenerated from a run.
 
 `write_report(run_dir, vs=None)` reads only what a run left on disk —
-`trials.jsonl`, `scenario.yaml`, and the figures another module may have put
-in `representative/` — and writes `run_dir/report.md` and
-`run_dir/landing_scatter.png`. Every number in the report is computed here
+`trials.jsonl`, `scenario.yaml` and the per-trial traces — and writes
+`run_dir/report.md`, `run_dir/landing_scatter.png`, and Figures 4–8 plus a
+Meshcat replay of a representative trial in `run_dir/representative/`. Every number in the report is computed here
 from the records (`summarize`); the paper's values are printed beside them
 for comparison, never used.
 
@@ -492,6 +492,38 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
     return lines
 
 
+def representative_record(records: list[dict]) -> dict | None:
+    """The lowest-seed success; else the lowest-seed catch; else the lowest seed."""
+    for keep in (lambda r: r.get("success"), lambda r: r.get("caught"), lambda r: True):
+        chosen = sorted((r for r in records if keep(r) and r.get("trace_path")), key=lambda r: r["seed"])
+        if chosen:
+            return chosen[0]
+    return None
+
+
+def _outcome(record: dict) -> str:
+    if record.get("success"):
+        return f"success, landing error {record['landing_error_m'] * 1000:.1f} mm"
+    return f"failed: {(record.get('failure') or {}).get('reason')}"
+
+
+def _draw_representative(run_dir: Path, record: dict) -> bool:
+    """Figures 4–8 and the Meshcat replay of one recorded trial, from its trace."""
+    from catchthrow.config import load_scenario
+    from catchthrow.plots import trial_figures
+    from catchthrow.replay import write_replay_html
+
+    trace_file = run_dir / record["trace_path"]
+    if not trace_file.is_file():
+        return False
+    with np.load(trace_file) as npz:
+        trace = {k: npz[k] for k in npz.files}
+    out = run_dir / REPRESENTATIVE_DIR
+    trial_figures(record, trace, out)
+    write_replay_html(load_scenario(scenario_file=run_dir / SCENARIO_FILE), trace, out / "replay.html")
+    return True
+
+
 def write_report(run_dir: str | Path, *, vs: str | Path | None = None) -> Path:
     """Write run_dir/report.md (and landing_scatter.png) from run_dir/trials.jsonl; return its path."""
     run_dir = Path(run_dir)
@@ -517,9 +549,16 @@ def write_report(run_dir: str | Path, *, vs: str | Path | None = None) -> Path:
     landing_scatter([(_run_label(run_dir, scen, records), records)], tolerance_m, run_dir / SCATTER_FILE)
     lines += ["", "## Landing scatter", "", f"![Landing points relative to the target]({SCATTER_FILE})", ""]
 
-    figs = sorted((run_dir / REPRESENTATIVE_DIR).glob("fig*.png")) if (run_dir / REPRESENTATIVE_DIR).is_dir() else []
-    if figs:
+    rep = representative_record(records)
+    if rep is not None and _draw_representative(run_dir, rep):
+        figs = sorted((run_dir / REPRESENTATIVE_DIR).glob("fig*.png"))
         lines += ["## Representative trial", ""]
+        lines += [
+            f"Seed {rep['seed']} ({_outcome(rep)}): the lowest seed of the run that succeeded "
+            "(else the lowest caught, else the lowest), drawn from its recorded trace. "
+            f"Replay: [{REPRESENTATIVE_DIR}/replay.html]({REPRESENTATIVE_DIR}/replay.html).",
+            "",
+        ]
         for f in figs:
             rel = f"{REPRESENTATIVE_DIR}/{f.name}"
             lines += [f"![{f.stem}]({rel})", ""]

@@ -2,11 +2,12 @@
 states and the fixed release state, computed once per scenario and cached.
 
 Pure math (no Drake systems); the cache is a JSON file keyed by a hash of
-every scenario value the design depends on.
+every scenario value the design depends on and of the code that computes it.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -19,9 +20,10 @@ from catchthrow import intercept
 from catchthrow.config import Scenario, dump_scenario
 from catchthrow.launcher import draw_launch, nominal_launch
 from catchthrow.release import FixedRelease, plan_fixed_release
+from catchthrow.throw_planning import throw_speed_ratio_fn
 
-DESIGN_VERSION = 3
-DESIGN_SAMPLES = 6  # design catch states besides the nominal one
+DESIGN_VERSION = 4
+DESIGN_SAMPLES = 12  # design launches besides the nominal one
 
 
 @dataclass(frozen=True)
@@ -31,10 +33,26 @@ class ThrowDesign:
     catch_states: list  # [(q_c, qd_c)] used in the design
 
 
+# The modules whose code decides the design: any edit to them invalidates the cache.
+_DESIGN_MODULES = (
+    "ballistics", "hermite", "ik", "intercept", "kinematics", "launcher", "limits",
+    "release", "throw_design", "throw_planning",
+)
+
+
+@functools.cache
+def _code_fingerprint() -> str:
+    here = Path(__file__).parent
+    h = hashlib.sha256()
+    for name in _DESIGN_MODULES:
+        h.update((here / f"{name}.py").read_bytes())
+    return h.hexdigest()[:16]
+
+
 def _design_inputs(scenario: Scenario) -> str:
     keep = {
         "version": DESIGN_VERSION,
-        "ready_shoulder_distance_m": intercept.READY_SHOULDER_DISTANCE_M,
+        "code": _code_fingerprint(),
         "robot": scenario.robot,
         "launcher": scenario.launcher,
         "target": scenario.target,
@@ -57,11 +75,10 @@ def _prediction_from_launch(launch) -> intercept.BallPrediction:
     return intercept.BallPrediction(0.0, launch.position_m, launch.velocity_mps)
 
 
-def compute_design(scenario: Scenario) -> ThrowDesign:
+def _design_catch_states(scenario, q_ready, launches, throw_speed_ratio) -> list:
+    """The catch states the grasp selector would plan for these launches."""
     base = scenario.base_position_m()
-    q_ready = intercept.ready_posture(_prediction_from_launch(nominal_launch(scenario)), base)
     rng = np.random.default_rng([scenario.catch.selector_seed, 0])
-    launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(DESIGN_SAMPLES)]
     states = []
     for launch in launches:
         plan = intercept.plan_catch(
@@ -76,21 +93,38 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
             intercept_samples=scenario.catch.intercept_samples,
             rng=rng,
             q_ready_rad=q_ready,
+            throw_speed_ratio=throw_speed_ratio,
         )
         if isinstance(plan, intercept.CatchPlan):
             states.append((plan.q_intercept_rad, plan.qd_intercept_radps))
-    if not states:
-        states = [(q_ready, np.zeros(7))]
-    fixed = plan_fixed_release(
-        base,
-        scenario.landing_aim_m(),
-        states,
-        release_offset_s=scenario.throw.release_offset_s,
-        final_offset_s=scenario.throw.final_offset_s,
-        speed_fraction_max=scenario.throw.release_speed_fraction_max,
-        seed=scenario.random_seed,
+    return states or [(q_ready, np.zeros(7))]
+
+
+def compute_design(scenario: Scenario) -> ThrowDesign:
+    """Two passes: release state for the catches a throw-blind selector would
+    make; then again for the catches the throw-aware selector makes with the
+    first design (the catches the trials will actually see)."""
+    base = scenario.base_position_m()
+    q_ready = intercept.ready_posture(
+        _prediction_from_launch(nominal_launch(scenario)), base, scenario.catch.ready_shoulder_distance_m
     )
-    return ThrowDesign(q_ready_rad=q_ready, fixed_release=fixed, catch_states=states)
+    launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(DESIGN_SAMPLES)]
+    design = ThrowDesign(q_ready_rad=q_ready, fixed_release=None, catch_states=[])
+    for _ in range(2):
+        states = _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, design))
+        fixed = plan_fixed_release(
+            base,
+            scenario.landing_aim_m(),
+            states,
+            release_offset_s=scenario.throw.release_offset_s,
+            final_offset_s=scenario.throw.final_offset_s,
+            speed_fraction_max=scenario.throw.release_speed_fraction_max,
+            seed=scenario.random_seed,
+        )
+        if fixed is None:
+            break
+        design = ThrowDesign(q_ready_rad=q_ready, fixed_release=fixed, catch_states=states)
+    return design
 
 
 def load_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:

@@ -89,3 +89,20 @@ def plan_throw(scenario, design, t_c_s: float, q_c, qd_c) -> ThrowPlan | ThrowRe
     if scenario.throw.planner == "uct":
         return plan_uct_throw(scenario.throw.order, t_c_s, q_c, qd_c, design.fixed_release)
     raise ValueError(f"unknown planner {scenario.throw.planner!r}")
+
+
+def throw_speed_ratio_fn(scenario, design):
+    """(q_c, q̇_c) ↦ peak joint-speed ratio of the throw the scenario's planner
+    would build from that catch state; the grasp selector prefers intercepts
+    whose throw is feasible. None when there is no release state to aim for."""
+    fixed = design.fixed_release
+    if fixed is None:
+        return None
+    order_cls = TRAJECTORY_ORDERS[scenario.throw.order]
+    q_r, qd_r = np.asarray(fixed.release.q_r_rad), np.asarray(fixed.release.qd_r_radps)
+
+    def ratio(q_c, qd_c) -> float:
+        traj = throw_trajectory(order_cls, 0.0, q_c, qd_c, q_r, qd_r, fixed.release_offset_s, fixed.final_offset_s)
+        return traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
+
+    return ratio

@@ -107,16 +107,9 @@ def build_record(scenario, seed, launch, design, fsm, monitor, trace, error) -> 
         point, t_land = monitor.landing
         landing = {"point_m": _tolist(point), "t_s": float(t_land)}
         landing_error = float(np.hypot(*(np.asarray(point)[:2] - target[:2])))
-    if error is not None:
-        failure = {"reason": "sim_error", "message": error}
-    elif failure is None and landing is None:
-        failure = {"reason": "sim_error", "message": f"no terminal state by max_time_s = {scenario.simulation.max_time_s} s"}
-    elif failure is None and landing_error > scenario.target.tolerance_m:
-        failure = {
-            "reason": "landing_error",
-            "message": f"landed {landing_error * 1000:.1f} mm from the target (tolerance "
-            f"{scenario.target.tolerance_m * 1000:.0f} mm)",
-        }
+    failure = classify_outcome(
+        failure, error, landing_error, tolerance_m=scenario.target.tolerance_m, max_time_s=scenario.simulation.max_time_s
+    )
     success = failure is None and caught
 
     phases = _phases(scenario, fsm, landing)
@@ -150,8 +143,30 @@ def build_record(scenario, seed, launch, design, fsm, monitor, trace, error) -> 
         "phase_durations_s": durations,
         "cycle_time_s": cycle,
         **metrics,
+        "peak_grip_force_n": float(monitor.peak_grip_force_n),
         "trace_path": "trace.npz",
     }
+
+
+def classify_outcome(fsm_failure, error, landing_error_m, *, tolerance_m, max_time_s) -> dict | None:
+    """The trial's failure (SPEC §5) from what it measured, or None.
+
+    A simulator exception outranks everything; then the FSM's own failure;
+    a trial that neither failed nor landed ran out of time (`sim_error`);
+    a landing farther than the tolerance is `landing_error`.
+    """
+    if error is not None:
+        return {"reason": "sim_error", "message": error}
+    if fsm_failure is not None:
+        return fsm_failure
+    if landing_error_m is None:
+        return {"reason": "sim_error", "message": f"no terminal state by max_time_s = {max_time_s} s"}
+    if landing_error_m > tolerance_m:
+        return {
+            "reason": "landing_error",
+            "message": f"landed {landing_error_m * 1000:.1f} mm from the target (tolerance {tolerance_m * 1000:.0f} mm)",
+        }
+    return None
 
 
 def _phases(scenario, fsm, landing) -> list[dict]:

@@ -29,8 +29,12 @@ class SelectorState:
 
 
 class GraspSelector(LeafSystem):
-    def __init__(self, *, catch: Catch, base_m, q_ready_rad, trial_seed: int):
+    def __init__(self, *, catch: Catch, base_m, q_ready_rad, trial_seed: int, throw_speed_ratio=None):
+        """`throw_speed_ratio(q_c, q̇_c)`: the peak joint-speed ratio of the
+        throw the planner would build from that catch state (None: ignore
+        the throw when choosing the intercept)."""
         super().__init__()
+        self._throw_speed_ratio = throw_speed_ratio
         self._cfg = catch
         self._base_m = np.asarray(base_m, float)
         self._q_ready = np.asarray(q_ready_rad, float)
@@ -71,6 +75,7 @@ class GraspSelector(LeafSystem):
             intercept_samples=self._cfg.intercept_samples,
             rng=rng,
             q_ready_rad=self._q_ready,
+            throw_speed_ratio=self._throw_speed_ratio,
         )
         if isinstance(new, NoCatch) and isinstance(plan, CatchPlan):
             new = plan  # keep the plan we have rather than give up

@@ -6,7 +6,10 @@ monitor does:
   state into the plant (bypassing the inverse dynamics controller);
 - from t_c to t_r the ball rides with the gripper: the fingers centre it,
   moving it from where it was caught to p_GB over the closing time, then it
-  is held rigidly at p_GB;
+  is held rigidly at p_GB — as long as the grip can carry it: when the
+  force the ride needs, m ‖a_ball − g‖, exceeds the friction grip 2 μ F_grip,
+  the monitor lets go of the ball (it flies on from where it was) and the
+  planner sees it leave the hand (`grasp_slip`);
 - at t_r it sets the ball's free-body velocity from the gripper motion at
   p_GB (eq. 10) and lets it fly;
 - in free flight it detects the landing (ball centre at z_target + r), solving
@@ -36,6 +39,9 @@ class SimulationMonitor:
         self._p_G_ball = None  # ball centre in G when caught
         self._t_caught = None
         self._released = False
+        self._slipped = False
+        self.peak_grip_force_n = 0.0  # m ‖a_ball − g‖ over the ride
+        self._grip_capacity_n = 2 * scenario.gripper.friction_coefficient * scenario.gripper.grip_force_n
         self.landing = None  # (point_m, t_s)
         self.release_ball_velocity_mps = None
         self.end_reason = None
@@ -58,7 +64,7 @@ class SimulationMonitor:
             if t <= traj.end_time_s + 1e-9:
                 plant.SetPositions(ctx, station.iiwa, traj.position(t))
                 plant.SetVelocities(ctx, station.iiwa, traj.velocity(t))
-            if not self._released:
+            if not self._released and not self._slipped:
                 self._ride(ctx, t, fsm)
                 if t >= fsm.throw.t_release_s - 1e-9:
                     self._release(ctx, t)
@@ -87,15 +93,34 @@ class SimulationMonitor:
             p_W = self._plant.EvalBodyPoseInWorld(ctx, ball).translation()
             self._p_G_ball = X_WG.inverse().multiply(p_W)
             self._t_caught = t
-        s = min(1.0, (t - self._t_caught) / self._close_time_s)
+            self._t_ride = None
+        # Smoothstep from where it was caught to p_GB over the closing time:
+        # the ball's velocity in G is continuous (zero at both ends).
+        tau = min(1.0, (t - self._t_caught) / self._close_time_s)
+        s = tau * tau * (3 - 2 * tau)
+        ds = 6 * tau * (1 - tau) / self._close_time_s
         p_G = (1 - s) * self._p_G_ball + s * kinematics.P_GB_M
-        pd_G = (kinematics.P_GB_M - self._p_G_ball) / self._close_time_s if s < 1.0 else np.zeros(3)
+        pd_G = ds * (kinematics.P_GB_M - self._p_G_ball)
         R = X_WG.rotation().matrix()
         p_W = X_WG.translation() + R @ p_G
         w = V_WG.rotational()
         v_W = V_WG.translational() + np.cross(w, R @ p_G) + R @ pd_G
+        if self._grip_exceeded(t, v_W):
+            self._slipped = True  # the ball keeps the state it has: it flies on
+            return
         self._plant.SetFreeBodyPose(ctx, ball, RigidTransform(X_WG.rotation(), p_W))
         self._plant.SetFreeBodySpatialVelocity(ctx, ball, SpatialVelocity(w, v_W))
+        self._v_ride, self._t_ride = v_W, t
+
+    def _grip_exceeded(self, t, v_W) -> bool:
+        """Does carrying the ball from the last ride step to this one need more
+        force than the fingers' friction can give?"""
+        if t <= self._t_caught or getattr(self, "_t_ride", None) is None:
+            return False
+        a = (v_W - self._v_ride) / (t - self._t_ride)
+        force = self._s.ball.mass_kg * float(np.linalg.norm(a - ballistics.GRAVITY_MPS2))
+        self.peak_grip_force_n = max(self.peak_grip_force_n, force)
+        return force > self._grip_capacity_n
 
     def _release(self, ctx, t):
         X_WG, V_WG = self._gripper(ctx)

@@ -5,7 +5,9 @@ evaluate what the state holds (the MIT manipulation `Planner` pattern).
 
 Inputs: `prediction`, `catch_plan`, `iiwa_state` (14, measured), `ball_state`
 (13, the ball body's state: the contact check of eq. 1).
-Outputs: `iiwa_desired_state` (14), `desired_width` (1, m), `fsm` (FsmState).
+Outputs: `iiwa_desired_state` (14), `iiwa_desired_acceleration` (7, the
+reference's q̈: the inverse dynamics controller's feed-forward),
+`desired_width` (1, m), `fsm` (FsmState).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ class MotionPlanner(LeafSystem):
         self._fsm = self.DeclareAbstractState(AbstractValue.Make(FsmState()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(scenario.simulation.time_step_s, 0.0, self._update)
         self.DeclareVectorOutputPort("iiwa_desired_state", BasicVector(14), self._calc_desired)
+        self.DeclareVectorOutputPort("iiwa_desired_acceleration", BasicVector(7), self._calc_desired_acceleration)
         self.DeclareVectorOutputPort("desired_width", BasicVector(1), self._calc_width)
         self.DeclareAbstractOutputPort("fsm", lambda: AbstractValue.Make(FsmState()), self._calc_fsm)
 
@@ -59,6 +62,14 @@ class MotionPlanner(LeafSystem):
             return fsm
         if fsm.mode == Mode.PRE_GRASP:
             return self._pre_grasp(context, fsm, t)
+        if fsm.mode in (Mode.GRASP_SUCCESS, Mode.THROW):
+            slip = self._slip_distance(context)
+            if slip is not None:
+                return fsm.fail(
+                    t, "grasp_slip",
+                    f"the ball left the hand before release: {slip * 1000:.0f} mm from the held position "
+                    f"(> ε_c = {self._scenario.catch.epsilon_c_m * 1000:.0f} mm) at t = {t:.3f} s",
+                )
         if fsm.mode == Mode.GRASP_SUCCESS and t >= fsm.throw.t_start_s - 1e-9:
             return fsm.enter(Mode.THROW, t)
         if fsm.mode == Mode.THROW and t >= fsm.throw.t_release_s - 1e-9:
@@ -66,6 +77,13 @@ class MotionPlanner(LeafSystem):
         if fsm.mode == Mode.RELEASE and t >= fsm.throw.t_release_s + self._scenario.gripper.release_ramp_s - 1e-9:
             return fsm.enter(Mode.POST_RELEASE, t)
         return fsm
+
+    def _slip_distance(self, context) -> float | None:
+        """Ball centre to the held ball point p_GB, when it exceeds ε_c."""
+        q = np.array(self._iiwa_state.Eval(context)[:7])
+        p_held = kinematics.point_position(q) + self._base_m
+        distance = float(np.linalg.norm(np.array(self._ball_state.Eval(context)[4:7]) - p_held))
+        return distance if distance > self._scenario.catch.epsilon_c_m else None
 
     def _pre_grasp(self, context, fsm: FsmState, t: float) -> FsmState:
         plan = self._catch_plan.Eval(context)
@@ -111,15 +129,18 @@ class MotionPlanner(LeafSystem):
         else:
             plan = fsm.catch_plan if fsm.catch_plan is not None else self._catch_plan.Eval(context)
             if not isinstance(plan, CatchPlan):
-                return self._q_ready, np.zeros(7)
+                return self._q_ready, np.zeros(7), np.zeros(7)
             traj = plan.trajectory
         if t >= traj.end_time_s:
-            return traj.position(traj.end_time_s), np.zeros(7)
-        return traj.position(t), traj.velocity(t)
+            return traj.position(traj.end_time_s), np.zeros(7), np.zeros(7)
+        return traj.position(t), traj.velocity(t), traj.acceleration(t)
 
     def _calc_desired(self, context, output):
-        q, qd = self._reference(context)
+        q, qd, _ = self._reference(context)
         output.SetFromVector(np.concatenate([q, qd]))
+
+    def _calc_desired_acceleration(self, context, output):
+        output.SetFromVector(self._reference(context)[2])
 
     def _calc_width(self, context, output):
         output.SetFromVector([self.width_at(context.get_abstract_state(self._fsm).get_value(), context.get_time())])
