@@ -14,9 +14,20 @@ $(STAMP): $(PY) pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# The default experiment (uct), the simulated sequential baseline on the same
+# 150 seeds, a sweep of the baseline's rest time on the first 20 of them, and
+# one report with the side-by-side and the sweep table.
+CT := $(VENV)/bin/catchthrow
+SWEEP_TRIALS ?= 20
 run: $(STAMP)
-	$(VENV)/bin/catchthrow experiment --scenario_name default --trials 150 --seed 300 --out runs/default
-	$(VENV)/bin/catchthrow report runs/default
+	$(CT) experiment --scenario_name default --trials 150 --seed 300 --out runs/default
+	$(CT) experiment --scenario_name default --planner sequential --rest_s 0.300 --trials 150 --seed 300 --out runs/sequential_rest_300ms
+	for ms in 000 050 145; do \
+	  $(CT) experiment --scenario_name default --planner sequential --rest_s 0.$$ms --trials $(SWEEP_TRIALS) --seed 300 \
+	    --out runs/sequential_rest_$${ms}ms || exit 1; \
+	done
+	$(CT) report runs/default --vs runs/sequential_rest_300ms --vs runs/sequential_rest_000ms \
+	  --vs runs/sequential_rest_050ms --vs runs/sequential_rest_145ms
 	@echo "Report: runs/default/report.md"
 
 chromium:

@@ -2,6 +2,7 @@
 continuity, limit reports."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -87,3 +88,33 @@ def test_limit_check_reports_joint_segment_and_excess():
     # A gentle move has no violation.
     ok = CubicHermiteTrajectory([0.0, 0.45], [q0, q1 * 0.1], [np.zeros(7), np.zeros(7)])
     assert ok.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS) == []
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
+    st.lists(st.floats(-0.9, 0.9), min_size=7, max_size=7),
+    st.sampled_from([0.0, 0.05, 0.145, 0.3]),
+)
+def test_sequential_stop_is_constant_deceleration_within_rated_acceleration(q_c, speed_fraction, rest_s):
+    from catchthrow.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
+    from catchthrow.release import FixedRelease, ReleaseState
+    from catchthrow.throw_planning import sequential_trajectory
+
+    q_c = np.asarray(q_c)
+    qd_c = np.asarray(speed_fraction) * VELOCITY_LIMIT_RADPS
+    rel = ReleaseState(list(q_c + 0.3), list(0.5 * VELOCITY_LIMIT_RADPS), [0, 0, 1], [1, 0, 1], [2, 0, 0], 0.5, 0.5, 0.0)
+    fixed = FixedRelease(rel, list(q_c + 0.4), [0.0] * 7, 0.45, 0.60, 0.9)
+    traj, t_stop, t_throw = sequential_trajectory("cubic", 1.0, q_c, qd_c, fixed, rest_s)
+    assert t_throw - t_stop == pytest.approx(rest_s)
+    ts = np.linspace(1.0, t_stop, 50)
+    qdd = traj.acceleration(ts[1:-1])
+    assert np.all(np.abs(qdd) <= ACCELERATION_LIMIT_RADPS2 * (1 + 1e-9))
+    np.testing.assert_allclose(qdd, np.broadcast_to(qdd[0], qdd.shape), atol=1e-9)  # constant
+    np.testing.assert_allclose(traj.velocity(1.0), qd_c, atol=1e-12)  # C¹ at t_c
+    np.testing.assert_allclose(traj.velocity(t_stop), 0.0, atol=1e-12)
+    if rest_s > 0:
+        mid = np.linspace(t_stop, t_throw, 7)
+        np.testing.assert_allclose(traj.velocity(mid), 0.0, atol=1e-12)
+        np.testing.assert_allclose(traj.position(mid), np.broadcast_to(traj.position(t_stop), (7, 7)), atol=1e-12)
+    np.testing.assert_allclose(traj.position(t_throw + 0.45), fixed.release.q_r_rad, atol=1e-12)

@@ -270,7 +270,7 @@ def test_side_by_side_on_common_seeds(tmp_path):
     assert _row(md, "Cycle time, mean (paired seeds)")[1:3] == [f"{5.95 / 7:.3f} s", f"{mean_b:.3f} s"]
     assert _row(md, "Momentum γ, mean |")[1:3] == ["0.300", "0.000"]
     assert "Scenarios differ in: `throw.planner`." in md
-    assert (a / "landing_scatter_vs.png").exists()
+    assert list(a.glob("landing_scatter_vs_*.png"))
 
 
 def test_report_of_an_empty_or_missing_run(tmp_path):

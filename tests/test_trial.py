@@ -5,7 +5,7 @@ import pytest
 
 from catchthrow import kinematics
 from catchthrow.config import load_scenario, with_overrides
-from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 from catchthrow.trial import classify_outcome, landing_from_release, run_trial
 
 SPEC_FIELDS = [
@@ -123,3 +123,37 @@ def test_outcome_classification_order():
     slip = {"reason": "grasp_slip", "message": "m"}
     assert classify_outcome(slip, None, None, **kw) is slip
     assert classify_outcome(slip, "RuntimeError: boom", None, **kw) == {"reason": "sim_error", "message": "RuntimeError: boom"}
+
+
+@pytest.fixture(scope="module")
+def sequential_ok(default_scenario):
+    return run_trial(with_overrides(default_scenario, throw={"planner": "sequential"}), SUCCESS_SEED)
+
+
+@pytest.mark.slow
+def test_sequential_baseline_stops_rests_then_throws(default_scenario, sequential_ok, trial_ok):
+    rec, trace = sequential_ok.record, sequential_ok.trace
+    assert rec["planner"] == "sequential" and rec["success"], rec["failure"]
+    assert rec["launch"] == trial_ok.record["launch"]  # the same ball for both planners
+    phases = {p["name"]: p for p in rec["phases"]}
+    assert list(phases)[:4] == ["PRE_GRASP", "DECELERATE", "REST", "THROW"]
+    rest = phases["REST"]
+    assert rest["t_end_s"] - rest["t_start_s"] == pytest.approx(default_scenario.throw.sequential_rest_s, abs=1e-9)
+    # EE velocity reaches zero at the end of the deceleration and stays there for the rest time.
+    t = trace["t_s"]
+    still = (t >= rest["t_start_s"] - 1e-9) & (t <= rest["t_end_s"] + 1e-9)
+    assert still.sum() >= int(default_scenario.throw.sequential_rest_s / default_scenario.simulation.time_step_s)
+    assert np.max(np.linalg.norm(trace["ee_v_mps"][still], axis=1)) < 1e-9
+    assert np.max(np.abs(trace["qd_radps"][still])) < 1e-9
+    # The deceleration is real: the EE was moving at t_c and slows within rated acceleration.
+    dec = (t > phases["DECELERATE"]["t_start_s"]) & (t < phases["DECELERATE"]["t_end_s"])
+    assert np.linalg.norm(trace["ee_v_mps"][dec][0]) > 0.05
+    qdd = np.diff(trace["qd_radps"][dec], axis=0) / np.diff(t[dec])[:, None]
+    assert np.all(np.abs(qdd) <= ACCELERATION_LIMIT_RADPS2 * (1 + 1e-6))
+    # γ computed from the throw's start velocity, which is zero after the rest.
+    assert rec["gamma"] == 0.0
+    assert np.all(np.abs(trace["qd_radps"]) <= VELOCITY_LIMIT_RADPS * (1 + 1e-9))
+    # Same release state as uct, same landing check; only later.
+    np.testing.assert_allclose(rec["release"]["q_r"], trial_ok.record["release"]["q_r"], atol=1e-12)
+    assert rec["landing_error_m"] <= 0.041
+    assert rec["cycle_time_s"] > trial_ok.record["cycle_time_s"] + default_scenario.throw.sequential_rest_s

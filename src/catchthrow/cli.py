@@ -94,7 +94,9 @@ def cmd_feasibility(args) -> int:
 def cmd_trial(args) -> int:
     from catchthrow.trial_output import write_trial
 
-    scenario = _scenario(args, throw={"planner": args.planner, "order": args.order})
+    scenario = _scenario(
+        args, throw={"planner": args.planner, "order": args.order, "sequential_rest_s": args.rest_s}
+    )
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise BadInput(f"--out: {out} exists and is not a directory")
@@ -111,7 +113,9 @@ def cmd_trial(args) -> int:
 def cmd_experiment(args) -> int:
     from catchthrow.experiment import ExperimentError, run_experiment
 
-    scenario = _scenario(args, throw={"planner": args.planner, "order": args.order})
+    scenario = _scenario(
+        args, throw={"planner": args.planner, "order": args.order, "sequential_rest_s": args.rest_s}
+    )
     if args.trials < 1 or args.trials > 100_000:
         raise BadInput(f"--trials: {args.trials} is out of range (allowed: 1 to 100000)")
     if args.workers is not None and not 1 <= args.workers <= 256:
@@ -132,9 +136,10 @@ def cmd_report(args) -> int:
     run = Path(args.run_dir)
     if not (run / "trials.jsonl").is_file():
         raise BadInput(f"run_dir: {run} has no trials.jsonl")
-    if args.vs and not (Path(args.vs) / "trials.jsonl").is_file():
-        raise BadInput(f"--vs: {args.vs} has no trials.jsonl")
-    path = write_report(run, vs=Path(args.vs) if args.vs else None)
+    for other in args.vs or []:
+        if not (Path(other) / "trials.jsonl").is_file():
+            raise BadInput(f"--vs: {other} has no trials.jsonl")
+    path = write_report(run, vs=[Path(v) for v in args.vs] if args.vs else None)
     print(f"wrote {path}")
     return 0
 
@@ -152,7 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trial", help="run one seeded trial and write its record, trace and figures")
     _add_scenario_flags(p)
     p.add_argument("--seed", type=_seed, default=300)
-    p.add_argument("--planner", choices=["uct"], default=None)
+    p.add_argument("--planner", choices=["uct", "sequential"], default=None)
+    p.add_argument("--rest_s", type=float, default=None, help="the sequential baseline's rest (throw.sequential_rest_s)")
     p.add_argument("--order", choices=["cubic", "quintic"], default=None)
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--html", action="store_true", help="also write replay.html (standalone Meshcat replay)")
@@ -161,7 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("experiment", help="run N seeded trials in parallel into RUN_DIR/trials.jsonl")
     _add_scenario_flags(p)
-    p.add_argument("--planner", choices=["uct"], default=None)
+    p.add_argument("--planner", choices=["uct", "sequential"], default=None)
+    p.add_argument("--rest_s", type=float, default=None, help="the sequential baseline's rest (throw.sequential_rest_s)")
     p.add_argument("--order", choices=["cubic", "quintic"], default=None)
     p.add_argument("--trials", type=int, default=150)
     p.add_argument("--seed", type=_seed, default=300, help="first seed (trials use seed … seed+N-1)")
@@ -171,7 +178,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="write report.md and figures for a run")
     p.add_argument("run_dir")
-    p.add_argument("--vs", help="another run directory to compare on common seeds")
+    p.add_argument(
+        "--vs", action="append", metavar="OTHER_RUN_DIR",
+        help="another run to compare on common seeds (repeat for a sweep table)",
+    )
     p.set_defaults(func=cmd_report)
     return parser
 

@@ -27,6 +27,7 @@ from matplotlib.patches import Circle
 
 from catchthrow import stats
 from catchthrow.experiment import SCENARIO_FILE, TRIALS_FILE, _diff_keys, load_records
+from catchthrow.plots import figure5_ee_velocity
 
 REPORT_FILE = "report.md"
 SCATTER_FILE = "landing_scatter.png"
@@ -483,13 +484,86 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
     lines += _table(["Metric", "A", "B", "Paired / note"], rows)
     tol = float((scen.get("target") or {}).get("tolerance_m", DEFAULT_TOLERANCE_M))
     common = set(c["common_seeds"])
+    scatter_png = SCATTER_VS_FILE.replace(".png", f"_{_slug(other_dir)}.png")
     landing_scatter(
         [(la, [r for r in records if r["seed"] in common]), (lb, [r for r in other if r["seed"] in common])],
         tol,
-        run_dir / SCATTER_VS_FILE,
+        run_dir / scatter_png,
     )
-    lines += ["", f"![Landing points of both runs]({SCATTER_VS_FILE})", ""]
+    lines += ["", f"![Landing points of both runs]({scatter_png})", ""]
+    seed = _common_released_seed(records, other)
+    if seed is not None:
+        png = f"fig5_ee_velocity_vs_{_slug(other_dir)}.png"
+        ra = next(r for r in records if r["seed"] == seed)
+        rb = next(r for r in other if r["seed"] == seed)
+        figure5_ee_velocity(
+            ra, _load_trace(run_dir, ra), run_dir / png, other=(rb, _load_trace(other_dir, rb), f"B: {lb}")
+        )
+        lines += [
+            f"Seed {seed}, the lowest that both runs released: end-effector velocity through $t_c$ "
+            "under A (left) and B (right).",
+            "",
+            f"![EE velocity, both planners]({png})",
+            "",
+        ]
     return lines
+
+
+def _slug(path: Path) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in Path(path).name) or "other"
+
+
+def _load_trace(run_dir: Path, record: dict) -> dict | None:
+    rel = record.get("trace_path")
+    if not rel or not (run_dir / rel).is_file():
+        return None
+    with np.load(run_dir / rel) as npz:
+        return {k: npz[k] for k in npz.files}
+
+
+def _common_released_seed(a: list[dict], b: list[dict]) -> int | None:
+    """Lowest seed that both runs released (both successes preferred), with traces."""
+    a_by, b_by = {r["seed"]: r for r in a}, {r["seed"]: r for r in b}
+    common = sorted(set(a_by) & set(b_by))
+    for want in ("success", "release"):
+        for seed in common:
+            ra, rb = a_by[seed], b_by[seed]
+            if ra.get(want) and rb.get(want) and ra.get("trace_path") and rb.get("trace_path"):
+                return seed
+    return None
+
+
+# The paper's sensitivity claims (§6.1F) for the baseline's stop-start time.
+PAPER_REDUCTION_BY_REST_S = {0.05: "9.5 %", 0.145: "34.0 %", 0.3: "34 % (headline; baseline ≥ 1.294 s)"}
+
+
+def _sweep_section(run_dir: Path, records: list[dict], others: list[Path]) -> list[str]:
+    """One row per other run: its rest time, cycle time and A's reduction over it."""
+    rows = []
+    for other_dir in others:
+        other = load_records(other_dir)
+        sc = _read_scenario(other_dir)
+        th = sc.get("throw") or {}
+        rest = th.get("sequential_rest_s") if th.get("planner") == "sequential" else None
+        c = compare(records, other)
+        red = c["cycle_reduction_pct"]
+        rows.append(
+            [
+                f"`{other_dir.name}`",
+                th.get("planner", "?"),
+                "—" if rest is None else f"{rest * 1000:.0f} ms",
+                _f(c["cycle_mean_b_s"], 3, 1, " s"),
+                _f(c["cycle_mean_a_s"], 3, 1, " s"),
+                str(c["n_paired"]),
+                f"{_f(red['mean'], 1, 1, ' %')} [{_f(red['lo'], 1)}, {_f(red['hi'], 1)}] %",
+                PAPER_REDUCTION_BY_REST_S.get(None if rest is None else round(rest, 3), "—"),
+            ]
+        )
+    lines = ["## Sweep: cycle-time reduction of this run over each other run", ""]
+    lines += _table(
+        ["Run B", "Planner", "Rest", "B cycle", "A cycle", "Paired seeds", "(B − A) / B, 95 % CI", "Paper"], rows
+    )
+    return lines + [""]
 
 
 def representative_record(records: list[dict]) -> dict | None:
@@ -524,13 +598,17 @@ def _draw_representative(run_dir: Path, record: dict) -> bool:
     return True
 
 
-def write_report(run_dir: str | Path, *, vs: str | Path | None = None) -> Path:
-    """Write run_dir/report.md (and landing_scatter.png) from run_dir/trials.jsonl; return its path."""
+def write_report(run_dir: str | Path, *, vs=None) -> Path:
+    """Write run_dir/report.md (and landing_scatter.png) from run_dir/trials.jsonl; return its path.
+
+    `vs`: another run directory, or a list of them (each gets a side-by-side
+    section; two or more also get the sweep table)."""
     run_dir = Path(run_dir)
     if not (run_dir / TRIALS_FILE).exists():
         raise FileNotFoundError(f"{run_dir / TRIALS_FILE}: no such file (is {run_dir} a run directory?)")
-    if vs is not None and not (Path(vs) / TRIALS_FILE).exists():
-        raise FileNotFoundError(f"{Path(vs) / TRIALS_FILE}: no such file (is {vs} a run directory?)")
+    for v in [] if vs is None else [vs] if isinstance(vs, (str, Path)) else vs:
+        if not (Path(v) / TRIALS_FILE).exists():
+            raise FileNotFoundError(f"{Path(v) / TRIALS_FILE}: no such file (is {v} a run directory?)")
     records = load_records(run_dir)
     scen = _read_scenario(run_dir)
     tolerance_m = float((scen.get("target") or {}).get("tolerance_m", DEFAULT_TOLERANCE_M))
@@ -563,8 +641,11 @@ def write_report(run_dir: str | Path, *, vs: str | Path | None = None) -> Path:
             rel = f"{REPRESENTATIVE_DIR}/{f.name}"
             lines += [f"![{f.stem}]({rel})", ""]
 
-    if vs is not None:
-        lines += _vs_section(run_dir, records, scen, Path(vs))
+    others = [Path(v) for v in ([] if vs is None else [vs] if isinstance(vs, (str, Path)) else vs)]
+    if len(others) > 1:
+        lines += _sweep_section(run_dir, records, others)
+    for other_dir in others:
+        lines += _vs_section(run_dir, records, scen, other_dir)
 
     out = run_dir / REPORT_FILE
     out.write_text("\n".join(lines).rstrip() + "\n")

@@ -111,7 +111,8 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
     launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(DESIGN_SAMPLES)]
     design = ThrowDesign(q_ready_rad=q_ready, fixed_release=None, catch_states=[])
     for _ in range(2):
-        states = _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, design))
+        # The fixed release is the uct design; sequential throws to the same state.
+        states = _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, design, "uct"))
         fixed = plan_fixed_release(
             base,
             scenario.landing_aim_m(),

@@ -1,7 +1,12 @@
 """The throw segment built at grasp confirmation, checked, and classified.
 
 Pure math. `uct` (the paper, Level 2.5): the cubic (or quintic) Hermite from
-the measured (q_c, q̇_c) through the scenario's fixed release state. The
+the measured (q_c, q̇_c) through the scenario's fixed release state.
+`sequential` (Levels 1/2, the baseline the paper only estimated): from
+(q_c, q̇_c) every joint decelerates at a constant rate to rest — one common
+stop time, the shortest that keeps every joint within its rated
+acceleration — holds still for `throw.sequential_rest_s`, then throws from
+rest to the same release state with the same release time offset. The
 check against rated position and velocity limits happens here, inside the
 transition-latency budget; an infeasible segment is classified from what it
 violates (paper Table 5):
@@ -15,13 +20,14 @@ violates (paper Table 5):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from catchthrow.hermite import TRAJECTORY_ORDERS, LimitViolation
-from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
-from catchthrow.release import FixedRelease, throw_trajectory
+from catchthrow.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.release import FixedRelease, final_state, throw_trajectory
 
 
 @dataclass(frozen=True)
@@ -82,27 +88,89 @@ def plan_uct_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease) -> 
     )
 
 
+# The stop time is a whole number of these (≥ 1): the planner runs on the
+# 1 ms control grid, so the release instant stays on it, as for uct.
+STOP_TIME_QUANTUM_S = 1e-3
+
+
+def stop_time_s(qd_c) -> float:
+    """Common stop time at constant deceleration within rated acceleration,
+    rounded up to the control grid (longer is gentler)."""
+    shortest = float(np.max(np.abs(np.asarray(qd_c, float)) / ACCELERATION_LIMIT_RADPS2))
+    return max(1, math.ceil(shortest / STOP_TIME_QUANTUM_S - 1e-9)) * STOP_TIME_QUANTUM_S
+
+
+def sequential_trajectory(order: str, t_c_s, q_c, qd_c, fixed: FixedRelease, rest_s: float):
+    """(trajectory, t_stop_s, t_throw_s): decelerate → rest → throw from rest.
+
+    Knots: (t_c, q_c, q̇_c) → (t_stop, q_s, 0) → [(t_stop + rest, q_s, 0)] →
+    (t_throw + Δt_r, q_r, q̇_r) → (t_throw + Δt_f, q_f, 0). With q_s = q_c +
+    q̇_c T/2 the first cubic segment is exactly a constant deceleration q̇_c/T.
+    """
+    q_c, qd_c = np.asarray(q_c, float), np.asarray(qd_c, float)
+    q_r, qd_r = np.asarray(fixed.release.q_r_rad), np.asarray(fixed.release.qd_r_radps)
+    stop = stop_time_s(qd_c)
+    t_stop = t_c_s + stop
+    q_s = q_c + qd_c * stop / 2
+    t_throw = t_stop + rest_s
+    q_f, qd_f = final_state(q_r, qd_r, fixed.final_offset_s - fixed.release_offset_s)
+    times, qs, qds = [t_c_s, t_stop], [q_c, q_s], [qd_c, np.zeros(7)]
+    if rest_s > 0:
+        times, qs, qds = times + [t_throw], qs + [q_s], qds + [np.zeros(7)]
+    times += [t_throw + fixed.release_offset_s, t_throw + fixed.final_offset_s]
+    qs += [q_r, q_f]
+    qds += [qd_r, qd_f]
+    return TRAJECTORY_ORDERS[order](times, qs, qds), t_stop, t_throw
+
+
+def plan_sequential_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, rest_s: float):
+    traj, t_stop, t_throw = sequential_trajectory(order, t_c_s, q_c, qd_c, fixed, rest_s)
+    violations = traj.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+    if violations:
+        # From rest there is no catch velocity to blame: the gap to q_r is the cause.
+        return ThrowRejected("config_mismatch", _describe(violations), violations)
+    t_r = t_throw + fixed.release_offset_s
+    return ThrowPlan(
+        trajectory=traj,
+        t_start_s=t_throw,
+        t_release_s=t_r,
+        q_r_rad=np.asarray(fixed.release.q_r_rad),
+        qd_r_radps=np.asarray(fixed.release.qd_r_radps),
+        qd_start_radps=traj.velocity(t_throw),  # measured off the trajectory, not assumed zero
+        phases=[("DECELERATE", t_c_s, t_stop), ("REST", t_stop, t_throw), ("THROW", t_throw, t_r)],
+    )
+
+
 def plan_throw(scenario, design, t_c_s: float, q_c, qd_c) -> ThrowPlan | ThrowRejected:
     """The scenario's planner, from the state measured at confirmation."""
     if design.fixed_release is None:
         return ThrowRejected("config_mismatch", "no release state lands the ball on the target", [])
-    if scenario.throw.planner == "uct":
-        return plan_uct_throw(scenario.throw.order, t_c_s, q_c, qd_c, design.fixed_release)
-    raise ValueError(f"unknown planner {scenario.throw.planner!r}")
+    th = scenario.throw
+    if th.planner == "uct":
+        return plan_uct_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release)
+    if th.planner == "sequential":
+        return plan_sequential_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release, th.sequential_rest_s)
+    raise ValueError(f"unknown planner {th.planner!r}")
 
 
-def throw_speed_ratio_fn(scenario, design):
-    """(q_c, q̇_c) ↦ peak joint-speed ratio of the throw the scenario's planner
-    would build from that catch state; the grasp selector prefers intercepts
-    whose throw is feasible. None when there is no release state to aim for."""
+def throw_speed_ratio_fn(scenario, design, planner: str | None = None):
+    """(q_c, q̇_c) ↦ peak joint-speed ratio of the throw `planner` (default: the
+    scenario's) would build from that catch state; the grasp selector prefers
+    intercepts whose throw is feasible. None when there is no release state."""
     fixed = design.fixed_release
     if fixed is None:
         return None
-    order_cls = TRAJECTORY_ORDERS[scenario.throw.order]
+    planner = planner or scenario.throw.planner
+    order = scenario.throw.order
     q_r, qd_r = np.asarray(fixed.release.q_r_rad), np.asarray(fixed.release.qd_r_radps)
 
     def ratio(q_c, qd_c) -> float:
-        traj = throw_trajectory(order_cls, 0.0, q_c, qd_c, q_r, qd_r, fixed.release_offset_s, fixed.final_offset_s)
+        if planner == "sequential":
+            traj, _, _ = sequential_trajectory(order, 0.0, q_c, qd_c, fixed, scenario.throw.sequential_rest_s)
+        else:
+            traj = throw_trajectory(
+                TRAJECTORY_ORDERS[order], 0.0, q_c, qd_c, q_r, qd_r, fixed.release_offset_s, fixed.final_offset_s
+            )
         return traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
 
     return ratio
