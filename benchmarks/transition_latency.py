@@ -2,8 +2,8 @@
 trajectory (the planner's work at GRASP_SUCCESS), over sampled (q_c, q̇_c).
 
 Usage: python benchmarks/transition_latency.py [--samples 1000] [--scenario_name default]
-Prints p50/p99 per trajectory order, and the share of samples that pass the
-limit check. Also times Ruckig on the same boundary problem, side by side.
+Prints p50/p99 per planner (uct cubic / quintic, sequential cubic), and the
+share of samples that pass the limit check. Also times Ruckig on the same boundary problem, side by side.
 """
 
 import argparse
@@ -14,7 +14,7 @@ import numpy as np
 from catchthrow.config import load_scenario
 from catchthrow.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
 from catchthrow.throw_design import load_design
-from catchthrow.throw_planning import ThrowPlan, plan_uct_throw
+from catchthrow.throw_planning import ThrowPlan, plan_sequential_throw, plan_uct_throw
 
 
 def main():
@@ -31,15 +31,21 @@ def main():
         q_c, qd_c = base[k % len(base)]
         samples.append((q_c + rng.normal(scale=0.05, size=7), qd_c + rng.normal(scale=0.05, size=7) * VELOCITY_LIMIT_RADPS))
     print(f"scenario {scenario.name}: {args.samples} samples of (q_c, q̇_c) around {len(base)} design catch states")
-    for order in ("cubic", "quintic"):
+    fixed, rest_s = design.fixed_release, scenario.throw.sequential_rest_s
+    planners = [
+        ("uct", "cubic", lambda q, qd: plan_uct_throw("cubic", 0.0, q, qd, fixed)),
+        ("uct", "quintic", lambda q, qd: plan_uct_throw("quintic", 0.0, q, qd, fixed)),
+        ("sequential", "cubic", lambda q, qd: plan_sequential_throw("cubic", 0.0, q, qd, fixed, rest_s)),
+    ]
+    for name, order, plan_fn in planners:
         times, ok = [], 0
         for q_c, qd_c in samples:
             t0 = time.perf_counter()
-            plan = plan_uct_throw(order, 0.0, q_c, qd_c, design.fixed_release)
+            plan = plan_fn(q_c, qd_c)
             times.append(time.perf_counter() - t0)
             ok += isinstance(plan, ThrowPlan)
         t = np.array(times) * 1e3
-        print(f"  uct {order:8s} p50 {np.percentile(t, 50):.3f} ms  p99 {np.percentile(t, 99):.3f} ms  "
+        print(f"  {name:10s} {order:8s} p50 {np.percentile(t, 50):.3f} ms  p99 {np.percentile(t, 99):.3f} ms  "
               f"max {t.max():.3f} ms  feasible {ok}/{len(samples)}")
     try:
         from ruckig import InputParameter, Result, Ruckig, Trajectory

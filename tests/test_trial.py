@@ -15,7 +15,7 @@ SPEC_FIELDS = [
     "max_joint_speed_ratio", "max_torque_ratio", "trace_path",
 ]
 TRACE_FIELDS = ["t_s", "q_rad", "qd_radps", "ee_p_m", "ee_v_mps", "ball_p_m", "ball_v_mps"]
-WALL_CLOCK = ("transition_latency_s", "wall_time_s")
+WALL_CLOCK = ("transition_latency_s", "wall_time_s", "perception_frame_wall_ms_p50")
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +109,7 @@ def test_a_grip_too_weak_to_carry_the_ball_is_grasp_slip(default_scenario, trial
 @pytest.mark.slow
 def test_a_trial_that_never_ends_is_a_sim_error(default_scenario):
     short = with_overrides(default_scenario, simulation={"max_time_s": 0.3})
-    rec = run_trial(short, 300).record
+    rec = run_trial(short, SUCCESS_SEED).record
     assert rec["failure"] == {"reason": "sim_error", "message": "no terminal state by max_time_s = 0.3 s"}
     assert not rec["success"]
 

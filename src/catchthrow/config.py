@@ -179,10 +179,37 @@ class Throw:
 
 @dc.dataclass
 class Perception:
-    """Args: mode ("ground_truth"), delay_s (latency of the delivered ball state)."""
+    """How the ball is seen.
 
-    mode: str = "ground_truth"
+    Args:
+        mode: "camera" (render → point cloud → detection → ballistic
+            estimate; the paper's) or "ground_truth" (the true ball state,
+            `delay_s` late; for fast sweeps).
+        delay_s: ground_truth only: latency of the delivered state.
+        camera_position_m, camera_look_at_m: the RGB-D camera's pose (world;
+            beside the flight path, seeing launcher and catch zone).
+        width_px, height_px, fov_y_deg: the camera (800×600 as the paper).
+        frame_rate_hz: frames per second rendered and processed.
+        processing_delay_s: time from a frame's exposure to its measurement
+            reaching the estimator (segmentation, fit, transport).
+        depth_noise_std_m: Gaussian noise on each point's depth along its ray.
+        min_detections: frames with the ball before any prediction.
+        usable_position_std_m: a prediction is published once its predicted
+            position 0.3 s ahead is this certain (RMS σ over x, y, z).
+    """
+
+    mode: str = "camera"
     delay_s: float = 0.030
+    camera_position_m: list[float] = dc.field(default_factory=lambda: [1.7, -3.0, 1.5])
+    camera_look_at_m: list[float] = dc.field(default_factory=lambda: [1.7, 0.4, 0.9])
+    width_px: int = 800
+    height_px: int = 600
+    fov_y_deg: float = 55.0
+    frame_rate_hz: float = 30.0
+    processing_delay_s: float = 0.015
+    depth_noise_std_m: float = 0.003
+    min_detections: int = 4
+    usable_position_std_m: float = 0.02
 
 
 @dc.dataclass
@@ -455,8 +482,25 @@ def validate(s: Scenario, *, check_reach: bool = True) -> None:
     _require(0.0 < Th.release_speed_fraction_max <= 1.0, "throw.release_speed_fraction_max", Th.release_speed_fraction_max, "0 < f ≤ 1")
     _require(0.0 <= Th.sequential_rest_s <= 5.0, "throw.sequential_rest_s", Th.sequential_rest_s, "0 to 5 s")
     P = s.perception
-    _require(P.mode in ("ground_truth",), "perception.mode", P.mode, "'ground_truth'")
+    _require(P.mode in ("camera", "ground_truth"), "perception.mode", P.mode, "'camera' or 'ground_truth'")
     _require(0.0 <= P.delay_s <= 0.5, "perception.delay_s", P.delay_s, "0 to 0.5 s")
+    for key in ("camera_position_m", "camera_look_at_m"):
+        v = getattr(P, key)
+        _require(len(v) == 3 and all(math.isfinite(x) for x in v), f"perception.{key}", v, "3 finite numbers (m)")
+    _require(
+        math.dist(P.camera_position_m, P.camera_look_at_m) > 0.1, "perception.camera_look_at_m", P.camera_look_at_m,
+        "at least 0.1 m from camera_position_m",
+    )
+    _require(16 <= P.width_px <= 4096, "perception.width_px", P.width_px, "16 to 4096")
+    _require(16 <= P.height_px <= 4096, "perception.height_px", P.height_px, "16 to 4096")
+    _require(5.0 <= P.fov_y_deg <= 150.0, "perception.fov_y_deg", P.fov_y_deg, "5 to 150°")
+    _require(1.0 <= P.frame_rate_hz <= 500.0, "perception.frame_rate_hz", P.frame_rate_hz, "1 to 500 Hz")
+    _require(0.0 <= P.processing_delay_s <= 0.5, "perception.processing_delay_s", P.processing_delay_s, "0 to 0.5 s")
+    _require(0.0 <= P.depth_noise_std_m <= 0.1, "perception.depth_noise_std_m", P.depth_noise_std_m, "0 to 0.1 m")
+    _require(2 <= P.min_detections <= 100, "perception.min_detections", P.min_detections, "2 to 100")
+    _require(
+        0.0 < P.usable_position_std_m <= 1.0, "perception.usable_position_std_m", P.usable_position_std_m, "0 < σ ≤ 1 m"
+    )
     K = s.controller
     for key in ("kp", "ki", "kd"):
         _require(0.0 <= getattr(K, key) <= 1e5, f"controller.{key}", getattr(K, key), "0 to 1e5")

@@ -5,8 +5,9 @@ predictor, grasp selector, motion planner (FSM), inverse dynamics controller
 speed by ~10 %), gripper controller. The simulation monitor is a
 simulator callback (systems/monitor.py), as in the paper.
 
-The camera / point-cloud subsystem takes the predictor's place when
-`perception.mode` is `camera` (a later issue); `ground_truth` here.
+With `perception.mode: camera` the RGB-D camera → point cloud → ball tracker
+chain (systems/camera.py, systems/ball_tracker.py) is the predictor; with
+`ground_truth` the true ball state is delivered `delay_s` late.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ from catchthrow import kinematics, models
 from catchthrow.config import Scenario
 from catchthrow.limits import TORQUE_LIMIT_NM
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
+from catchthrow.systems.ball_tracker import CameraBallTracker
+from catchthrow.systems.camera import Camera, add_camera
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import GripperController
 from catchthrow.systems.planner import MotionPlanner
@@ -38,10 +41,11 @@ GRIPPER_MASS_KG = 1.3
 class CatchThrowDiagram:
     diagram: Diagram
     station: Station
-    predictor: GroundTruthBallPredictor
+    predictor: GroundTruthBallPredictor | CameraBallTracker
     selector: GraspSelector
     planner: MotionPlanner
     controller: InverseDynamicsController
+    camera: Camera | None = None
 
 
 def make_control_plant(scenario: Scenario):
@@ -76,10 +80,26 @@ def build_diagram(scenario: Scenario, design, trial_seed: int) -> CatchThrowDiag
     plant = station.plant
     dt = scenario.simulation.time_step_s
 
-    predictor = builder.AddNamedSystem(
-        "ball_trajectory_predictor", GroundTruthBallPredictor(delay_s=scenario.perception.delay_s, period_s=dt)
-    )
-    builder.Connect(plant.get_state_output_port(station.ball), predictor.GetInputPort("ball_state"))
+    P = scenario.perception
+    camera = None
+    if P.mode == "camera":
+        camera = add_camera(builder, station.scene_graph, P)
+        predictor = builder.AddNamedSystem(
+            "ball_trajectory_predictor",
+            CameraBallTracker(
+                perception_cfg=P,
+                ball_radius_m=scenario.ball.radius_m,
+                step_s=dt,
+                camera_position_m=P.camera_position_m,
+                seed=[scenario.random_seed, trial_seed, 1],
+            ),
+        )
+        builder.Connect(camera.to_point_cloud.point_cloud_output_port(), predictor.GetInputPort("point_cloud"))
+    else:
+        predictor = builder.AddNamedSystem(
+            "ball_trajectory_predictor", GroundTruthBallPredictor(delay_s=P.delay_s, period_s=dt)
+        )
+        builder.Connect(plant.get_state_output_port(station.ball), predictor.GetInputPort("ball_state"))
 
     selector = builder.AddNamedSystem(
         "grasp_selector",
@@ -100,6 +120,8 @@ def build_diagram(scenario: Scenario, design, trial_seed: int) -> CatchThrowDiag
     builder.Connect(selector.GetOutputPort("catch_plan"), planner.GetInputPort("catch_plan"))
     builder.Connect(plant.get_state_output_port(station.iiwa), planner.GetInputPort("iiwa_state"))
     builder.Connect(plant.get_state_output_port(station.ball), planner.GetInputPort("ball_state"))
+    if camera is not None:
+        builder.Connect(planner.GetOutputPort("fsm"), predictor.GetInputPort("fsm"))
 
     c = scenario.controller
     n = kinematics.NUM_JOINTS
@@ -125,4 +147,4 @@ def build_diagram(scenario: Scenario, design, trial_seed: int) -> CatchThrowDiag
 
     diagram = builder.Build()
     diagram.set_name("catch_to_throw")
-    return CatchThrowDiagram(diagram, station, predictor, selector, planner, controller)
+    return CatchThrowDiagram(diagram, station, predictor, selector, planner, controller, camera)

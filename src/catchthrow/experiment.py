@@ -49,7 +49,7 @@ TRIALS_FILE = "trials.jsonl"
 SCENARIO_FILE = "scenario.yaml"
 LOCK_FILE = ".experiment.lock"
 TRIALS_DIR = "trials"  # per-trial files: trials/seed_000300/trace.npz
-WALL_CLOCK_FIELDS = ("transition_latency_s", "wall_time_s")
+WALL_CLOCK_FIELDS = ("transition_latency_s", "wall_time_s", "perception_frame_wall_ms_p50")
 
 # The multiprocessing start method: never "fork" (Drake is not fork-safe).
 _MP_CONTEXT = "spawn"

@@ -42,6 +42,7 @@ class BallPrediction:
     t0_s: float
     p0_m: np.ndarray
     v0_mps: np.ndarray
+    covariance: np.ndarray | None = None  # 6×6 over (p0, v0); None: exact (ground truth)
 
     def position(self, t_s):
         return ballistics.position_at(self.p0_m, self.v0_mps, np.asarray(t_s) - self.t0_s)

@@ -148,6 +148,12 @@ def summarize(records: list[dict]) -> dict:
         "max_joint_speed_ratio": _summary(r.get("max_joint_speed_ratio") for r in records),
         "max_torque_ratio": _summary(r.get("max_torque_ratio") for r in records),
         "wall_time_s": _summary(r.get("wall_time_s") for r in records),
+        "intercept_prediction_error_m": _summary(r.get("intercept_prediction_error_m") for r in caught),
+        "perception_t_usable_prediction_s": _summary(r.get("perception_t_usable_prediction_s") for r in records),
+        "perception_t_first_detection_s": _summary(r.get("perception_t_first_detection_s") for r in records),
+        "perception_frames_seen": _summary(r.get("perception_frames_seen") for r in records),
+        "perception_frame_wall_ms_p50": _summary(r.get("perception_frame_wall_ms_p50") for r in records),
+        "perception_modes": sorted({str(r.get("perception")) for r in records}),
         "phases": {name: _summary(v) for name, v in per_phase.items()},
         "transition_gap_s": _summary(transition_gap),
         "failures": dict(failures),
@@ -313,6 +319,26 @@ def _further(s: dict) -> list[str]:
         r("Wall time per trial", "wall_time_s", 2, 1, " s"),
     ]
     return _table(["Metric", "n", "median", "max"], rows)
+
+
+def _perception(s: dict) -> list[str]:
+    def r(label, key, digits, scale=1.0, unit=""):
+        x = s[key]
+        return [
+            label, str(x["n"]), _f(x["median"], digits, scale, unit), _f(x.get("p95"), digits, scale, unit),
+            _f(x["max"], digits, scale, unit),
+        ]
+
+    rows = [
+        r("Predicted vs true intercept at t_c (caught trials)", "intercept_prediction_error_m", 1, 1e3, " mm"),
+        r("Launch → first detection", "perception_t_first_detection_s", 3, 1, " s"),
+        r("Launch → usable prediction (PRE_GRASP entry)", "perception_t_usable_prediction_s", 3, 1, " s"),
+        r("Frames processed per trial", "perception_frames_seen", 0),
+        r("Wall time per frame (render + cloud + fit), median", "perception_frame_wall_ms_p50", 1, 1, " ms"),
+    ]
+    return [f"Perception mode: {', '.join(f'`{m}`' for m in s['perception_modes'])}.", ""] + _table(
+        ["Metric", "n", "median", "p95", "max"], rows
+    )
 
 
 def _table5(s: dict) -> list[str]:
@@ -621,6 +647,8 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
     lines += _table4(s)
     lines += ["", "Further metrics:", ""]
     lines += _further(s)
+    lines += ["", "## Perception", ""]
+    lines += _perception(s)
     lines += ["", "## Table 5: failure classification", ""]
     lines += _table5(s)
 

@@ -77,6 +77,7 @@ def run_trial(scenario: Scenario, seed: int) -> TrialResult:
     trace = monitor.trace()
     trace["base_height_m"] = np.array(scenario.robot.base_height_m)
     record = build_record(scenario, seed, launch, design, fsm, monitor, trace, error)
+    record.update(perception_metrics(scenario, handles, root, fsm, launch))
     record["wall_time_s"] = time.perf_counter() - wall_start
     return TrialResult(record=record, trace=trace)
 
@@ -146,6 +147,38 @@ def build_record(scenario, seed, launch, design, fsm, monitor, trace, error) -> 
         "peak_grip_force_n": float(monitor.peak_grip_force_n),
         "trace_path": "trace.npz",
     }
+
+
+def perception_metrics(scenario, handles, root_context, fsm, launch) -> dict:
+    """What perception saw and when, and how far off the intercept it gave was.
+
+    `intercept_prediction_error_m`: the intercept point of the catch plan in
+    force at t_c against the true ball position at the planned intercept time
+    (eq. 11 from the launch: the ball flies free until it is caught).
+    """
+    out = {
+        "perception_frames_seen": None,
+        "perception_frames_detected": None,
+        "perception_t_first_detection_s": None,
+        "perception_t_usable_prediction_s": fsm.t_detect_s,
+        "intercept_prediction_error_m": None,
+        "perception_frame_wall_ms_p50": None,
+    }
+    plan = fsm.catch_plan
+    if plan is not None:
+        true_p = ballistics.position_at(launch.position_m, launch.velocity_mps, plan.t_intercept_s)
+        out["intercept_prediction_error_m"] = float(np.linalg.norm(np.asarray(plan.p_intercept_m) - true_p))
+    predictor = handles.predictor
+    if scenario.perception.mode == "camera":
+        ts = predictor.tracker_state(predictor.GetMyContextFromRoot(root_context))
+        out.update(
+            perception_frames_seen=ts.frames_seen,
+            perception_frames_detected=ts.frames_detected,
+            perception_t_first_detection_s=ts.t_first_detection_s,
+            perception_t_usable_prediction_s=ts.t_first_prediction_s,
+            perception_frame_wall_ms_p50=float(np.median(ts.frame_wall_s) * 1e3) if ts.frame_wall_s else None,
+        )
+    return out
 
 
 def classify_outcome(fsm_failure, error, landing_error_m, *, tolerance_m, max_time_s) -> dict | None:

@@ -45,7 +45,14 @@ class MotionPlanner(LeafSystem):
         self.DeclareVectorOutputPort("iiwa_desired_state", BasicVector(14), self._calc_desired)
         self.DeclareVectorOutputPort("iiwa_desired_acceleration", BasicVector(7), self._calc_desired_acceleration)
         self.DeclareVectorOutputPort("desired_width", BasicVector(1), self._calc_width)
-        self.DeclareAbstractOutputPort("fsm", lambda: AbstractValue.Make(FsmState()), self._calc_fsm)
+        # The FSM output depends on the state alone (the camera tracker reads
+        # it, and feeds the planner: no algebraic loop).
+        self.DeclareAbstractOutputPort(
+            "fsm",
+            lambda: AbstractValue.Make(FsmState()),
+            self._calc_fsm,
+            prerequisites_of_calc={self.abstract_state_ticket(self._fsm)},
+        )
 
     # --- transitions -----------------------------------------------------
     def _update(self, context, state):

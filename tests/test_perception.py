@@ -1,0 +1,139 @@
+"""Camera perception: a rendered frame's ball centre against the truth, the
+ballistic estimator on a noisy flight, and the tracker system's latency."""
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform
+from pydrake.perception import BaseField, Fields, PointCloud
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from catchthrow import ballistics, perception
+from catchthrow.config import load_scenario
+from catchthrow.fsm import FsmState, Mode
+from catchthrow.systems.ball_tracker import CameraBallTracker
+from catchthrow.systems.camera import add_camera
+from catchthrow.systems.station import add_station
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(scenario_name="default")
+
+
+@pytest.fixture(scope="module")
+def rendered_scene(scenario):
+    builder = DiagramBuilder()
+    station = add_station(builder, scenario)
+    camera = add_camera(builder, station.scene_graph, scenario.perception)
+    diagram = builder.Build()
+    return diagram, station, camera
+
+
+@pytest.mark.parametrize("p_true", [[3.4, 0.1, 1.15], [1.6, 0.4, 1.25], [0.7, 0.6, 0.95]])
+def test_rendered_frame_ball_centre_matches_the_truth(rendered_scene, scenario, p_true):
+    diagram, station, camera = rendered_scene
+    ctx = diagram.CreateDefaultContext()
+    plant_ctx = station.plant.GetMyMutableContextFromRoot(ctx)
+    station.plant.SetFreeBodyPose(plant_ctx, station.ball_body, RigidTransform(p_true))
+    cloud = camera.to_point_cloud.point_cloud_output_port().Eval(camera.to_point_cloud.GetMyContextFromRoot(ctx))
+    assert cloud.size() == scenario.perception.width_px * scenario.perception.height_px  # 800×600
+    mask = perception.segment_ball(cloud.xyzs(), cloud.rgbs())
+    assert mask.sum() >= perception.MIN_BALL_POINTS
+    # Only ball-coloured points near the ball: nothing else in the scene is segmented.
+    pts = cloud.xyzs()[:, mask]
+    assert np.max(np.linalg.norm(pts - np.asarray(p_true)[:, None], axis=0)) <= scenario.ball.radius_m + 0.005
+    centre = perception.fit_sphere_center(pts, scenario.perception.camera_position_m, scenario.ball.radius_m)
+    assert np.linalg.norm(centre - p_true) < 0.005
+    # The raw centroid of the visible cap is off by ≈ 2r/3 towards the camera: the fit is needed.
+    assert np.linalg.norm(pts.mean(axis=1) - p_true) > 0.015
+
+
+def test_no_ball_in_view_gives_no_detection(rendered_scene):
+    diagram, station, camera = rendered_scene
+    ctx = diagram.CreateDefaultContext()
+    plant_ctx = station.plant.GetMyMutableContextFromRoot(ctx)
+    station.plant.SetFreeBodyPose(plant_ctx, station.ball_body, RigidTransform([0.0, 6.0, -3.0]))  # below the floor
+    cloud = camera.to_point_cloud.point_cloud_output_port().Eval(camera.to_point_cloud.GetMyContextFromRoot(ctx))
+    assert perception.segment_ball(cloud.xyzs(), cloud.rgbs()).sum() == 0
+
+
+def _flight():
+    p0, v0 = np.array([3.8, 0.0, 1.0]), np.array([-5.8, 0.9, 2.5])
+    return p0, v0
+
+
+def test_estimator_converges_on_a_noisy_flight():
+    p0, v0 = _flight()
+    rng = np.random.default_rng(7)
+    sigma = 0.005
+    est = perception.BallisticEstimator()
+    t_intercept = 0.6
+    true_intercept = ballistics.position_at(p0, v0, t_intercept)
+    errors, stds = [], []
+    for k in range(18):  # 30 fps up to 0.57 s
+        t = k / 30.0
+        est.add(t, ballistics.position_at(p0, v0, t) + rng.normal(0, sigma, 3), sigma)
+        out = est.estimate()
+        if out is None:
+            continue
+        t_ref, p, v, cov = out
+        pred = ballistics.position_at(p, v, t_intercept - t_ref)
+        errors.append(np.linalg.norm(pred - true_intercept))
+        stds.append(perception.BallisticEstimator.position_std_at(cov, t_intercept - t_ref))
+    assert errors[-1] < 0.01  # within 1 cm of the true intercept at the end
+    assert np.mean(errors[-4:]) < np.mean(errors[:4])  # and converging
+    assert stds[-1] < stds[2] / 3
+    # The covariance is honest: the final error is inside 4 σ (per axis RMS × √3).
+    assert errors[-1] <= 4 * stds[-1] * np.sqrt(3)
+    # Velocity recovered with gravity known.
+    _, _, v_est, _ = est.estimate(t_ref_s=0.0)
+    np.testing.assert_allclose(v_est, v0, atol=0.1)
+
+
+def _ball_cloud(centre, eye, radius, n=200, rgb=(200, 235, 40)):
+    """Points on the visible cap of a sphere, coloured like the ball."""
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(3, n * 4))
+    d /= np.linalg.norm(d, axis=0)
+    facing = (d.T @ (np.asarray(eye) - centre)) > 0
+    pts = (np.asarray(centre)[:, None] + radius * d[:, facing])[:, :n]
+    cloud = PointCloud(pts.shape[1], Fields(BaseField.kXYZs | BaseField.kRGBs))
+    cloud.mutable_xyzs()[:] = pts
+    cloud.mutable_rgbs()[:] = np.tile(np.array(rgb, np.uint8)[:, None], (1, pts.shape[1]))
+    return cloud
+
+
+def test_tracker_publishes_only_after_detections_and_processing_delay(scenario):
+    P = scenario.perception
+    tracker = CameraBallTracker(
+        perception_cfg=P, ball_radius_m=0.035, step_s=0.001, camera_position_m=P.camera_position_m, seed=[0, 0, 1]
+    )
+    sim = Simulator(tracker)
+    ctx = sim.get_mutable_context()
+    p0, v0 = _flight()
+    tracker.GetInputPort("fsm").FixValue(ctx, FsmState())
+    frame = 1.0 / P.frame_rate_hz
+    t, frames = 0.0, 0
+    while t < 0.25:
+        frames += 1
+        # The ball where it is at this frame's exposure time.
+        tracker.GetInputPort("point_cloud").FixValue(
+            ctx, _ball_cloud(ballistics.position_at(p0, v0, t), P.camera_position_m, 0.035)
+        )
+        t_next = t + frame
+        sim.AdvanceTo(t_next - 0.0005)
+        t = t_next
+    s = tracker.tracker_state(ctx)
+    assert s.frames_seen == s.frames_detected == frames
+    # Published no earlier than min_detections frames plus the processing delay.
+    earliest = (P.min_detections - 1) * frame + P.processing_delay_s
+    assert s.t_first_prediction_s >= earliest - 1e-9
+    pred = tracker.GetOutputPort("prediction").Eval(ctx)
+    assert np.linalg.norm(pred.position(0.6) - ballistics.position_at(p0, v0, 0.6)) < 0.03
+    assert pred.covariance.shape == (6, 6)
+    # Once the FSM has left PRE_GRASP it stops asking for frames (no rendering).
+    seen = s.frames_seen
+    tracker.GetInputPort("fsm").FixValue(ctx, FsmState().enter(Mode.THROW, 0.3))
+    sim.AdvanceTo(0.45)
+    assert tracker.tracker_state(ctx).frames_seen == seen
