@@ -14,9 +14,10 @@ $(STAMP): $(PY) pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# The default experiment (uct), the simulated sequential baseline on the same
-# 150 seeds, a sweep of the baseline's rest time on the first 20 of them, and
-# one report with the side-by-side and the sweep table.
+# The default experiment (uct, camera perception), the simulated sequential
+# baseline on the same 150 seeds, a sweep of the baseline's rest time on the
+# first 20 of them, the first 30 seeds again with ground-truth perception, and
+# one report with the side-by-sides and the sweep table.
 CT := $(VENV)/bin/catchthrow
 SWEEP_TRIALS ?= 20
 run: $(STAMP)
@@ -26,8 +27,10 @@ run: $(STAMP)
 	  $(CT) experiment --scenario_name default --planner sequential --rest_s 0.$$ms --trials $(SWEEP_TRIALS) --seed 300 \
 	    --out runs/sequential_rest_$${ms}ms || exit 1; \
 	done
+	$(CT) experiment --scenario_name default --scenario_text 'perception: {mode: ground_truth}' --trials 30 --seed 300 \
+	  --out runs/ground_truth_30
 	$(CT) report runs/default --vs runs/sequential_rest_300ms --vs runs/sequential_rest_000ms \
-	  --vs runs/sequential_rest_050ms --vs runs/sequential_rest_145ms
+	  --vs runs/sequential_rest_050ms --vs runs/sequential_rest_145ms --vs runs/ground_truth_30
 	@echo "Report: runs/default/report.md"
 
 chromium:

@@ -1,4 +1,4 @@
-"""Trial throughput: trials per minute through the experiment runner, per planner.
+"""Trial throughput: trials per minute through the experiment runner, per planner and perception.
 
 Usage: python benchmarks/throughput.py [--trials 8] [--workers 2] [--scenario_name default]
 
@@ -36,8 +36,8 @@ def main():
     base = load_scenario(scenario_name=args.scenario_name)
     print(f"scenario {base.name}, {args.trials} trials, workers {args.workers or 'all cores'}")
     print(f"{'planner':<12} {'mode':<10} {'perception':<13} {'trials/min':>10} {'wall/trial':>11} {'RTF':>6}")
-    for planner in ("uct", "sequential"):
-        scenario = with_overrides(base, throw={"planner": planner})
+    for planner, mode in (("uct", "camera"), ("uct", "ground_truth"), ("sequential", "camera")):
+        scenario = with_overrides(base, throw={"planner": planner}, perception={"mode": mode})
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             run_experiment(

@@ -350,3 +350,31 @@ def test_ctrl_c_stops_cleanly_and_leaves_a_valid_file(scenario, tmp_path):
     assert 3 <= len(partial) < n and len({r["seed"] for r in partial}) == len(partial)
     run_experiment(scenario, trials=n, base_seed=BASE, workers=1, out_dir=tmp_path, trial_fn=fake_trial, progress=False)
     _assert_valid_jsonl(tmp_path, n)
+
+
+@pytest.mark.slow
+def test_real_trials_sigkill_resume_and_worker_count_give_the_same_records(tmp_path):
+    """The real CLI on real trials: killed mid-run with SIGKILL and re-run
+    (2 workers) ends with the same records as an uninterrupted 1-worker run."""
+    n = 6
+    cli = [sys.executable, "-m", "catchthrow.cli", "experiment", "--scenario_name", "default",
+           "--trials", str(n), "--seed", "300"]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(SRC_DIR), os.environ.get("PYTHONPATH", "")]))
+    one, two = tmp_path / "workers1", tmp_path / "workers2_killed"
+    subprocess.run(cli + ["--workers", "1", "--out", str(one)], env=env, check=True, capture_output=True, timeout=600)
+    proc = subprocess.Popen(
+        cli + ["--workers", "2", "--out", str(two)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
+    try:
+        _wait_for_lines(two / "trials.jsonl", 2, proc, timeout_s=300)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    killed_at = read_records(two / "trials.jsonl")
+    assert 2 <= len(killed_at) < n
+    subprocess.run(cli + ["--workers", "2", "--out", str(two)], env=env, check=True, capture_output=True, timeout=600)
+    data = (two / "trials.jsonl").read_bytes()
+    assert data.endswith(b"\n")
+    assert sorted(json.loads(line)["seed"] for line in data.decode().splitlines()) == list(range(300, 300 + n))
+    assert _stripped(two) == _stripped(one)

@@ -472,6 +472,10 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
         lines.append(f"Scenarios differ in: {', '.join(f'`{k}`' for k in diff) if diff else 'nothing'}.")
     lines.append("")
     d, red = c["cycle_diff_s"], c["cycle_reduction_pct"]
+    b_planner = (other_scen.get("throw") or {}).get("planner")
+    paper_note = (
+        " (paper: 34 %, against an analytical baseline of ≥ 1.294 s)" if b_planner == "sequential" else ""
+    )
 
     def rate_row(label, key):
         return [label, f"{_pct(a[key])} {_ci(a[key])}", f"{_pct(b[key])} {_ci(b[key])}", ""]
@@ -487,7 +491,7 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
             "Cycle time reduction of A relative to B, (B − A) / B",
             "",
             "",
-            f"{_f(red['mean'], 1, 1, ' %')} [{_f(red['lo'], 1)}, {_f(red['hi'], 1)}] % (paper: 34 %, against an analytical baseline)",
+            f"{_f(red['mean'], 1, 1, ' %')} [{_f(red['lo'], 1)}, {_f(red['hi'], 1)}] %" + paper_note,
         ],
         rate_row("Overall success", "success"),
         rate_row("Catch rate", "catch"),
