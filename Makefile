@@ -4,12 +4,21 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test test-fast lint clean chromium
+.PHONY: run test test-fast lint clean chromium system-libs
 
 $(PY):
 	$(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
 
-$(STAMP): $(PY) pyproject.toml
+# Drake's wheel needs a few runtime libraries from the host (X11 client libs,
+# glib) and headless VTK rendering needs EGL/GL from Mesa; install them with
+# apt when missing (Debian/Ubuntu, as root).
+SYSTEM_LIBS := libEGL.so.1 libGL.so.1 libX11.so.6 libSM.so.6 libglib-2.0.so.0
+system-libs:
+	@missing=0; for lib in $(SYSTEM_LIBS); do ldconfig -p | grep -q "$$lib" || missing=1; done; \
+	if [ $$missing = 1 ]; then apt-get update -qq && apt-get install -y -qq --no-install-recommends \
+	  libegl1 libgl1 libx11-6 libsm6 libglib2.0-0 >/dev/null; fi
+
+$(STAMP): $(PY) pyproject.toml | system-libs
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)

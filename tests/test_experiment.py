@@ -101,7 +101,7 @@ def fake_trial(scenario, seed: int) -> FakeResult:
 
 
 def slow_fake_trial(scenario, seed: int) -> FakeResult:
-    time.sleep(0.12)
+    time.sleep(0.4)  # slow enough that a signal always lands mid-run, even on a loaded machine
     return fake_trial(scenario, seed)
 
 

@@ -51,6 +51,13 @@ class FsmState:
     failure_message: str | None = None
     closest_approach_m: float = field(default=float("inf"))
 
+    def __deepcopy__(self, memo):
+        # Immutable by construction (frozen, replaced on change, arrays never
+        # written): Drake clones abstract state before every unrestricted
+        # update, and a real deep copy of the trajectories here cost ~30 % of
+        # a trial's wall time (profiled).
+        return self
+
     def enter(self, mode: Mode, t_s: float, **changes) -> "FsmState":
         return replace(self, mode=mode, log=self.log + ((mode.value, float(t_s)),), **changes)
 

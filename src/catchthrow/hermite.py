@@ -6,6 +6,7 @@ Evaluation is vectorised over time and joints. No Drake here.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,6 +52,10 @@ class LimitViolation:
         )
 
 
+# d^m/dτ^m τ^p = p!/(p−m)! τ^(p−m): the factor for each (m, p), p ≤ 5.
+_DERIVATIVE_FACTORS = [[float(np.prod(np.arange(p - m + 1, p + 1))) if p >= m else 0.0 for p in range(6)] for m in range(3)]
+
+
 @dataclass(frozen=True)
 class _PiecewisePolynomial:
     """Shared evaluation of a piecewise polynomial with per-segment coefficients.
@@ -79,8 +84,23 @@ class _PiecewisePolynomial:
         k = np.clip(np.searchsorted(self.times_s, t, side="right") - 1, 0, len(self.times_s) - 2)
         return k, t - self.times_s[k]
 
+    def _eval_scalar(self, t: float, derivative: int) -> np.ndarray:
+        """Fast path for one time (the simulator asks every 1 ms)."""
+        times = self.times_s
+        t = min(max(t, float(times[0])), float(times[-1]))
+        k = min(max(bisect.bisect_right(times, t) - 1, 0), len(times) - 2)
+        tau = t - float(times[k])
+        c = self.coefficients[k]  # (P, J)
+        out = np.zeros(c.shape[1])
+        for p in range(c.shape[0] - 1, derivative - 1, -1):  # Horner in τ
+            factor = _DERIVATIVE_FACTORS[derivative][p]
+            out = out * tau + factor * c[p]
+        return out
+
     def _eval(self, t_s, derivative: int):
-        scalar = np.ndim(t_s) == 0
+        if np.ndim(t_s) == 0:
+            return self._eval_scalar(float(t_s), derivative)
+        scalar = False
         k, tau = self._segment_and_tau(np.atleast_1d(t_s))
         c = self.coefficients[k]  # (N, P, J)
         order = c.shape[1]

@@ -15,6 +15,14 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from catchthrow.intercept import BallPrediction
 
 
+class _Samples(tuple):
+    """(pending samples, delivered sample): immutable, so Drake's clone of the
+    abstract state before each update need not deep-copy the arrays."""
+
+    def __deepcopy__(self, memo):
+        return self
+
+
 class GroundTruthBallPredictor(LeafSystem):
     """Input `ball_state` (free-body [quat wxyz, p, ω, v], 13); output `prediction`."""
 
@@ -24,7 +32,7 @@ class GroundTruthBallPredictor(LeafSystem):
         self._ball_state = self.DeclareVectorInputPort("ball_state", BasicVector(13))
         # Abstract state: tuple of (t, p, v) samples not yet delivered, plus the
         # latest delivered one.
-        self._samples = self.DeclareAbstractState(AbstractValue.Make(((), None)))
+        self._samples = self.DeclareAbstractState(AbstractValue.Make(_Samples(((), None))))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
         self._prediction = self.DeclareAbstractOutputPort(
             "prediction", lambda: AbstractValue.Make(None), self._calc_prediction
@@ -39,7 +47,7 @@ class GroundTruthBallPredictor(LeafSystem):
         if ready:
             delivered = ready[-1]
             pending = tuple(s for s in pending if s[0] > delivered[0])
-        state.get_mutable_abstract_state(self._samples).set_value((pending, delivered))
+        state.get_mutable_abstract_state(self._samples).set_value(_Samples((pending, delivered)))
 
     def _calc_prediction(self, context, output):
         _, delivered = context.get_abstract_state(self._samples).get_value()

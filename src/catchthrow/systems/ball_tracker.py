@@ -52,6 +52,13 @@ class TrackerState:
     t_first_prediction_s: float | None = None
     frame_wall_s: tuple = ()
 
+    def __deepcopy__(self, memo):
+        # Immutable by construction (frozen, replaced on change, arrays never
+        # written): Drake clones abstract state before every unrestricted
+        # update, and a real deep copy of the trajectories here cost ~30 % of
+        # a trial's wall time (profiled).
+        return self
+
 
 class CameraBallTracker(LeafSystem):
     def __init__(self, *, perception_cfg: Perception, ball_radius_m: float, step_s: float, camera_position_m, seed):

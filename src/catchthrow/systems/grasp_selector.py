@@ -27,6 +27,13 @@ class SelectorState:
     plan: CatchPlan | NoCatch | None = None
     calls: int = 0
 
+    def __deepcopy__(self, memo):
+        # Immutable by construction (frozen, replaced on change, arrays never
+        # written): Drake clones abstract state before every unrestricted
+        # update, and a real deep copy of the trajectories here cost ~30 % of
+        # a trial's wall time (profiled).
+        return self
+
 
 class GraspSelector(LeafSystem):
     def __init__(self, *, catch: Catch, base_m, q_ready_rad, trial_seed: int, throw_speed_ratio=None):
