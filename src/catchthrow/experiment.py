@@ -32,6 +32,7 @@ import math
 import multiprocessing
 import os
 import signal
+import threading
 import time
 import traceback
 from collections import Counter
@@ -459,6 +460,21 @@ class _Progress:
             self._bar.stop()
 
 
+@contextlib.contextmanager
+def _interruptible():
+    """SIGINT raises KeyboardInterrupt here even if this process inherited it
+    ignored (a shell starts background jobs with SIGINT ignored, and Python
+    then keeps it so): `kill -INT` stops a backgrounded run cleanly too."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _pool(n: int, init_args: tuple) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(
         max_workers=n,
@@ -591,7 +607,7 @@ def run_experiment(
     seeds = list(range(base_seed, base_seed + trials))
     wanted = set(seeds)
 
-    with _exclusive(out_dir):
+    with _exclusive(out_dir), _interruptible():
         _prepare_scenario_file(out_dir, yaml_text)
         path = out_dir / TRIALS_FILE
         existing = {}

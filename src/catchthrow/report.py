@@ -496,7 +496,10 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
         rate_row("Overall success", "success"),
         rate_row("Catch rate", "catch"),
         rate_row("Throw rate given catch", "throw"),
-        ["Momentum γ, mean", _f(a["gamma"]["mean"], 3), _f(b["gamma"]["mean"], 3), "paper: 0.31 vs 0.00"],
+        [
+            "Momentum γ, mean", _f(a["gamma"]["mean"], 3), _f(b["gamma"]["mean"], 3),
+            "paper: 0.31 vs 0.00" if b_planner == "sequential" else "",
+        ],
         [
             "Landing error mean / median",
             f"{_f(a['landing_error_m']['mean'], 1, 1e3)} / {_f(a['landing_error_m']['median'], 1, 1e3)} mm",
@@ -507,7 +510,7 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
             "Transition gap before THROW (simulated), mean",
             _f(a["transition_gap_s"]["mean"], 3, 1, " s"),
             _f(b["transition_gap_s"]["mean"], 3, 1, " s"),
-            "paper: < 0.005 s vs ≥ 0.350 s",
+            "paper: < 0.005 s vs ≥ 0.350 s" if b_planner == "sequential" else "",
         ],
         ["Failures", str(a["n_failed"]), str(b["n_failed"]), ""],
     ]
