@@ -95,8 +95,9 @@ def test_limit_check_reports_joint_segment_and_excess():
     st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
     st.lists(st.floats(-0.9, 0.9), min_size=7, max_size=7),
     st.sampled_from([0.0, 0.05, 0.145, 0.3]),
+    st.sampled_from(["cubic", "quintic"]),
 )
-def test_sequential_stop_is_constant_deceleration_within_rated_acceleration(q_c, speed_fraction, rest_s):
+def test_sequential_stop_is_within_rated_acceleration(q_c, speed_fraction, rest_s, order):
     from catchthrow.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
     from catchthrow.release import FixedRelease, ReleaseState
     from catchthrow.throw_planning import sequential_trajectory
@@ -105,12 +106,13 @@ def test_sequential_stop_is_constant_deceleration_within_rated_acceleration(q_c,
     qd_c = np.asarray(speed_fraction) * VELOCITY_LIMIT_RADPS
     rel = ReleaseState(list(q_c + 0.3), list(0.5 * VELOCITY_LIMIT_RADPS), [0, 0, 1], [1, 0, 1], [2, 0, 0], 0.5, 0.5, 0.0)
     fixed = FixedRelease(rel, list(q_c + 0.4), [0.0] * 7, 0.45, 0.60, 0.9)
-    traj, t_stop, t_throw = sequential_trajectory("cubic", 1.0, q_c, qd_c, fixed, rest_s)
+    traj, t_stop, t_throw = sequential_trajectory(order, 1.0, q_c, qd_c, fixed, rest_s)
     assert t_throw - t_stop == pytest.approx(rest_s)
-    ts = np.linspace(1.0, t_stop, 50)
-    qdd = traj.acceleration(ts[1:-1])
-    assert np.all(np.abs(qdd) <= ACCELERATION_LIMIT_RADPS2 * (1 + 1e-9))
-    np.testing.assert_allclose(qdd, np.broadcast_to(qdd[0], qdd.shape), atol=1e-9)  # constant
+    ts = np.linspace(1.0, t_stop, 201)[:-1]  # at t_stop itself the next segment begins
+    qdd = traj.acceleration(ts)
+    assert np.all(np.abs(qdd) <= ACCELERATION_LIMIT_RADPS2 * (1 + 1e-6))
+    if order == "cubic":
+        np.testing.assert_allclose(qdd[1:-1], np.broadcast_to(qdd[1], qdd[1:-1].shape), atol=1e-9)  # constant
     np.testing.assert_allclose(traj.velocity(1.0), qd_c, atol=1e-12)  # C¹ at t_c
     np.testing.assert_allclose(traj.velocity(t_stop), 0.0, atol=1e-12)
     if rest_s > 0:

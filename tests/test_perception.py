@@ -44,7 +44,8 @@ def test_rendered_frame_ball_centre_matches_the_truth(rendered_scene, scenario, 
     pts = cloud.xyzs()[:, mask]
     assert np.max(np.linalg.norm(pts - np.asarray(p_true)[:, None], axis=0)) <= scenario.ball.radius_m + 0.005
     centre = perception.fit_sphere_center(pts, scenario.perception.camera_position_m, scenario.ball.radius_m)
-    assert np.linalg.norm(centre - p_true) < 0.005
+    assert np.linalg.norm(centre - p_true) < 0.005  # the bound
+    assert np.linalg.norm(centre - p_true) < 0.0005  # measured < 0.1 mm: fails without the half-pixel fix
     # The raw centroid of the visible cap is off by ≈ 2r/3 towards the camera: the fit is needed.
     assert np.linalg.norm(pts.mean(axis=1) - p_true) > 0.015
 

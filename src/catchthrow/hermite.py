@@ -100,7 +100,6 @@ class _PiecewisePolynomial:
     def _eval(self, t_s, derivative: int):
         if np.ndim(t_s) == 0:
             return self._eval_scalar(float(t_s), derivative)
-        scalar = False
         k, tau = self._segment_and_tau(np.atleast_1d(t_s))
         c = self.coefficients[k]  # (N, P, J)
         order = c.shape[1]
@@ -108,7 +107,7 @@ class _PiecewisePolynomial:
         for p in range(derivative, order):
             factor = np.prod(np.arange(p - derivative + 1, p + 1)) if derivative else 1.0
             out += factor * c[:, p, :] * (tau ** (p - derivative))[:, None]
-        return out[0] if scalar else out
+        return out
 
     def position(self, t_s):
         """q(t) in rad: shape (J,) for scalar t, (N, J) for an array."""

@@ -51,7 +51,8 @@ def segment_ball(xyz_m: np.ndarray, rgb_u8: np.ndarray) -> np.ndarray:
     # Cheap integer pre-filter (green well above blue) before the HSV test on
     # the few candidates: a frame has 480,000 points and the ball ~100.
     g, b = rgb[1].astype(np.int16), rgb[2].astype(np.int16)
-    candidates = np.flatnonzero(g - b >= int(255 * BALL_MIN_SATURATION * BALL_MIN_VALUE))
+    # g − b ≥ Δ·(h − 60°)/60° … for hue ≥ 50° it is ≥ Δ·50/60 with Δ = S·V·255.
+    candidates = np.flatnonzero(g - b >= int(255 * BALL_MIN_SATURATION * BALL_MIN_VALUE * 50 / 60))
     mask = np.zeros(rgb.shape[1], dtype=bool)
     if candidates.size == 0:
         return mask

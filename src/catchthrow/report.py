@@ -332,7 +332,10 @@ def _perception(s: dict) -> list[str]:
     rows = [
         r("Predicted vs true intercept at t_c (caught trials)", "intercept_prediction_error_m", 1, 1e3, " mm"),
         r("Launch → first detection", "perception_t_first_detection_s", 3, 1, " s"),
-        r("Launch → usable prediction (PRE_GRASP entry)", "perception_t_usable_prediction_s", 3, 1, " s"),
+        r(
+            "Launch → usable prediction (camera: published; ground truth: PRE_GRASP entry)",
+            "perception_t_usable_prediction_s", 3, 1, " s",
+        ),
         r("Frames processed per trial", "perception_frames_seen", 0),
         r("Wall time per frame (render + cloud + fit), median", "perception_frame_wall_ms_p50", 1, 1, " ms"),
     ]

@@ -93,10 +93,17 @@ def plan_uct_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease) -> 
 STOP_TIME_QUANTUM_S = 1e-3
 
 
-def stop_time_s(qd_c) -> float:
-    """Common stop time at constant deceleration within rated acceleration,
+# Peak deceleration of the stop segment relative to q̇_c / T: the cubic's
+# stop is exactly constant (1); the quintic with zero knot accelerations
+# follows a smoothstep whose peak is 1.5 × the mean.
+STOP_PEAK_FACTOR = {"cubic": 1.0, "quintic": 1.5}
+
+
+def stop_time_s(qd_c, order: str = "cubic") -> float:
+    """Common stop time within rated acceleration for the trajectory order,
     rounded up to the control grid (longer is gentler)."""
-    shortest = float(np.max(np.abs(np.asarray(qd_c, float)) / ACCELERATION_LIMIT_RADPS2))
+    peak = STOP_PEAK_FACTOR[order]
+    shortest = peak * float(np.max(np.abs(np.asarray(qd_c, float)) / ACCELERATION_LIMIT_RADPS2))
     return max(1, math.ceil(shortest / STOP_TIME_QUANTUM_S - 1e-9)) * STOP_TIME_QUANTUM_S
 
 
@@ -105,11 +112,12 @@ def sequential_trajectory(order: str, t_c_s, q_c, qd_c, fixed: FixedRelease, res
 
     Knots: (t_c, q_c, q̇_c) → (t_stop, q_s, 0) → [(t_stop + rest, q_s, 0)] →
     (t_throw + Δt_r, q_r, q̇_r) → (t_throw + Δt_f, q_f, 0). With q_s = q_c +
-    q̇_c T/2 the first cubic segment is exactly a constant deceleration q̇_c/T.
+    q̇_c T/2 the first cubic segment is exactly a constant deceleration q̇_c/T
+    (the quintic's is a smoothstep peaking at 1.5 q̇_c/T; T is set for it).
     """
     q_c, qd_c = np.asarray(q_c, float), np.asarray(qd_c, float)
     q_r, qd_r = np.asarray(fixed.release.q_r_rad), np.asarray(fixed.release.qd_r_radps)
-    stop = stop_time_s(qd_c)
+    stop = stop_time_s(qd_c, order)
     t_stop = t_c_s + stop
     q_s = q_c + qd_c * stop / 2
     t_throw = t_stop + rest_s

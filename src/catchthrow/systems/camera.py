@@ -3,12 +3,13 @@
 turning its depth and colour images into a coloured point cloud in the world
 frame.
 
-Measured: VTK renders pixel (u, v) about the principal point (w/2, h/2) in
-pixel-corner coordinates, while `CameraInfo(w, h, fov)` puts it at
-(w/2 − 0.5, h/2 − 0.5) in pixel-centre coordinates, which shifts every cloud
-point by half a pixel (2.6 mm at 3 m). The cloud's intrinsics are shifted by
-−0.5 px to match the renderer (tests/test_perception.py checks the result to
-0.1 mm).
+Measured: with `CameraInfo(w, h, fov)` (principal point (w/2 − 0.5,
+h/2 − 0.5) in pixel-centre coordinates) given to both, the cloud's points come
+out half a pixel off in u and v (2.6–3.0 mm at 3 m): the VTK image is
+rendered about a principal point half a pixel further on. The cloud's
+intrinsics are shifted by −0.5 px in both axes to match the renderer; the
+ball centre of a rendered frame then agrees with the truth to < 0.1 mm
+(tests/test_perception.py asserts < 0.5 mm, which the uncorrected 3 mm fails).
 """
 
 from __future__ import annotations

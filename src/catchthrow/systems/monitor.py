@@ -44,6 +44,8 @@ class SimulationMonitor:
         self._trace = {k: [] for k in TRACE_FIELDS}
         self._p_G_ball = None  # ball centre in G when caught
         self._t_caught = None
+        self._t_ride = None  # last ride step (for the grip-force check)
+        self._v_ride = None
         self._released = False
         self._slipped = False
         self.peak_grip_force_n = 0.0  # m ‖a_ball − g‖ over the ride
@@ -121,7 +123,7 @@ class SimulationMonitor:
     def _grip_exceeded(self, t, v_W) -> bool:
         """Does carrying the ball from the last ride step to this one need more
         force than the fingers' friction can give?"""
-        if t <= self._t_caught or getattr(self, "_t_ride", None) is None:
+        if t <= self._t_caught or self._t_ride is None:
             return False
         a = (v_W - self._v_ride) / (t - self._t_ride)
         force = self._s.ball.mass_kg * float(np.linalg.norm(a - ballistics.GRAVITY_MPS2))
