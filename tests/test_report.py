@@ -306,3 +306,30 @@ def test_report_draws_the_representative_trial_from_a_real_run(tmp_path):
     for rel in figs:
         assert (tmp_path / rel).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "<html" in (tmp_path / "representative" / "replay.html").read_text()[:2000].lower()
+
+
+@pytest.mark.slow
+def test_side_by_side_of_real_runs_draws_both_planners_and_the_sweep(tmp_path):
+    from catchthrow.config import load_scenario, with_overrides
+    from catchthrow.experiment import run_experiment
+
+    base = with_overrides(load_scenario(scenario_name="default"), perception={"mode": "ground_truth"})
+    runs = {
+        "uct": base,
+        "seq_300": with_overrides(base, throw={"planner": "sequential", "sequential_rest_s": 0.3}),
+        "seq_050": with_overrides(base, throw={"planner": "sequential", "sequential_rest_s": 0.05}),
+    }
+    for name, scenario in runs.items():
+        run_experiment(scenario, trials=2, base_seed=301, workers=0, out_dir=tmp_path / name, progress=False)
+    md = write_report(tmp_path / "uct", vs=[tmp_path / "seq_300", tmp_path / "seq_050"]).read_text()
+    assert "## Sweep: cycle-time reduction" in md
+    sweep = [line for line in md.splitlines() if line.startswith("| `seq_")]
+    assert [row.split("|")[3].strip() for row in sweep] == ["300 ms", "50 ms"]
+    assert md.count("## Side by side") == 2
+    for name in ("seq_300", "seq_050"):
+        png = tmp_path / "uct" / f"fig5_ee_velocity_vs_{name}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+        assert f"]({png.name})" in md
+    # Seed 301 is thrown by both planners: a paired cycle time, the baseline's longer by its stop and rest.
+    c = compare(load_records(tmp_path / "uct"), load_records(tmp_path / "seq_300"))
+    assert c["n_paired"] >= 1 and c["cycle_diff_s"]["mean"] < -0.3
