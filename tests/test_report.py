@@ -333,3 +333,16 @@ def test_side_by_side_of_real_runs_draws_both_planners_and_the_sweep(tmp_path):
     # Seed 301 is thrown by both planners: a paired cycle time, the baseline's longer by its stop and rest.
     c = compare(load_records(tmp_path / "uct"), load_records(tmp_path / "seq_300"))
     assert c["n_paired"] >= 1 and c["cycle_diff_s"]["mean"] < -0.3
+
+
+def test_eq11_landing_check_finds_a_landing_that_disagrees():
+    from catchthrow import ballistics
+    from catchthrow.report import eq11_landing_residual_m
+
+    p_r, v0 = [0.3, 0.7, 0.7], [0.8, -0.9, 1.6]
+    point, _ = ballistics.landing(p_r, v0, 0.035)
+    rec = {"release": {"p_r_m": p_r, "ball_velocity_mps": v0}, "landing": {"point_m": list(point)}, "target_m": [1.3, 0, 0]}
+    assert eq11_landing_residual_m([rec, {"release": None}], 0.035) == (pytest.approx(0.0, abs=1e-12), 1)
+    off = dict(rec, landing={"point_m": list(np.asarray(point) + [0.002, 0, 0])})
+    worst, n = eq11_landing_residual_m([rec, off], 0.035)
+    assert n == 2 and worst == pytest.approx(0.002, abs=1e-9)

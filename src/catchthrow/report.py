@@ -25,7 +25,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from catchthrow import stats
+from catchthrow import ballistics, stats
 from catchthrow.experiment import SCENARIO_FILE, TRIALS_FILE, _diff_keys, load_records
 from catchthrow.plots import figure5_ee_velocity
 
@@ -34,6 +34,7 @@ SCATTER_FILE = "landing_scatter.png"
 SCATTER_VS_FILE = "landing_scatter_vs.png"
 REPRESENTATIVE_DIR = "representative"
 DEFAULT_TOLERANCE_M = 0.041  # the paper's 41 mm, if scenario.yaml is missing
+DEFAULT_BALL_RADIUS_M = 0.035
 
 # Failure reasons in the paper's Table 5 order, with the phase they belong to
 # and the paper's count (None: not a category in the paper).
@@ -319,6 +320,20 @@ def _further(s: dict) -> list[str]:
         r("Wall time per trial", "wall_time_s", 2, 1, " s"),
     ]
     return _table(["Metric", "n", "median", "max"], rows)
+
+
+def eq11_landing_residual_m(records: list[dict], ball_radius_m: float) -> tuple[float, int]:
+    """(max |recorded landing − eq. 11 from the recorded release|, how many) over landed trials."""
+    worst, n = 0.0, 0
+    for r in records:
+        rel, land = r.get("release"), r.get("landing")
+        if not rel or not land or rel.get("ball_velocity_mps") is None or r.get("target_m") is None:
+            continue
+        z = float(r["target_m"][2]) + ball_radius_m
+        point, _ = ballistics.landing(rel["p_r_m"], rel["ball_velocity_mps"], z)
+        worst = max(worst, float(np.linalg.norm(np.asarray(point) - np.asarray(land["point_m"]))))
+        n += 1
+    return worst, n
 
 
 def _perception(s: dict) -> list[str]:
@@ -657,6 +672,15 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
     lines += _table4(s)
     lines += ["", "Further metrics:", ""]
     lines += _further(s)
+    radius_m = float((scen.get("ball") or {}).get("radius_m", DEFAULT_BALL_RADIUS_M))
+    residual, n_checked = eq11_landing_residual_m(records, radius_m)
+    if n_checked:
+        lines += [
+            "",
+            f"Every landing checked against eq. (11) re-integrated from its recorded release state "
+            f"(ball centre reaching z_target + r): largest difference {residual * 1000:.2e} mm over "
+            f"{n_checked} landings.",
+        ]
     lines += ["", "## Perception", ""]
     lines += _perception(s)
     lines += ["", "## Table 5: failure classification", ""]
