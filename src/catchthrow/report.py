@@ -638,11 +638,9 @@ def _draw_representative(run_dir: Path, record: dict) -> bool:
     from catchthrow.plots import trial_figures
     from catchthrow.replay import write_replay_html
 
-    trace_file = run_dir / record["trace_path"]
-    if not trace_file.is_file():
+    trace = _load_trace(run_dir, record)
+    if trace is None:
         return False
-    with np.load(trace_file) as npz:
-        trace = {k: npz[k] for k in npz.files}
     out = run_dir / REPRESENTATIVE_DIR
     trial_figures(record, trace, out)
     write_replay_html(load_scenario(scenario_file=run_dir / SCENARIO_FILE), trace, out / "replay.html")
@@ -655,11 +653,12 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
     `vs`: another run directory, or a list of them (each gets a side-by-side
     section; two or more also get the sweep table)."""
     run_dir = Path(run_dir)
+    others = [Path(v) for v in ([] if vs is None else [vs] if isinstance(vs, (str, Path)) else vs)]
     if not (run_dir / TRIALS_FILE).exists():
         raise FileNotFoundError(f"{run_dir / TRIALS_FILE}: no such file (is {run_dir} a run directory?)")
-    for v in [] if vs is None else [vs] if isinstance(vs, (str, Path)) else vs:
-        if not (Path(v) / TRIALS_FILE).exists():
-            raise FileNotFoundError(f"{Path(v) / TRIALS_FILE}: no such file (is {v} a run directory?)")
+    for v in others:
+        if not (v / TRIALS_FILE).exists():
+            raise FileNotFoundError(f"{v / TRIALS_FILE}: no such file (is {v} a run directory?)")
     records = load_records(run_dir)
     scen = _read_scenario(run_dir)
     tolerance_m = float((scen.get("target") or {}).get("tolerance_m", DEFAULT_TOLERANCE_M))
@@ -703,7 +702,6 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
             rel = f"{REPRESENTATIVE_DIR}/{f.name}"
             lines += [f"![{f.stem}]({rel})", ""]
 
-    others = [Path(v) for v in ([] if vs is None else [vs] if isinstance(vs, (str, Path)) else vs)]
     if len(others) > 1:
         lines += _sweep_section(run_dir, records, others)
     for other_dir in others:

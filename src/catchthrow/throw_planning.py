@@ -54,12 +54,24 @@ def _describe(violations: list[LimitViolation]) -> str:
     return worst.describe() + more
 
 
-def classify_violations(order: str, t_c, q_c, q_r, qd_r, fixed: FixedRelease, violations) -> str:
+def uct_trajectory(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease):
+    """The uct throw of eqs. (3)–(9) from (t_c, q_c, q̇_c) through the fixed release state."""
+    return throw_trajectory(
+        TRAJECTORY_ORDERS[order],
+        t_c_s,
+        q_c,
+        qd_c,
+        np.asarray(fixed.release.q_r_rad),
+        np.asarray(fixed.release.qd_r_radps),
+        fixed.release_offset_s,
+        fixed.final_offset_s,
+    )
+
+
+def classify_violations(order: str, t_c, q_c, fixed: FixedRelease, violations) -> str:
     if any(v.kind == "position" for v in violations):
         return "config_mismatch"
-    from_rest = throw_trajectory(
-        TRAJECTORY_ORDERS[order], t_c, q_c, np.zeros(7), q_r, qd_r, fixed.release_offset_s, fixed.final_offset_s
-    )
+    from_rest = uct_trajectory(order, t_c, q_c, np.zeros(7), fixed)
     if from_rest.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS):
         return "config_mismatch"
     return "joint_velocity_limit"
@@ -69,12 +81,10 @@ def plan_uct_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease) -> 
     q_c, qd_c = np.asarray(q_c, float), np.asarray(qd_c, float)
     q_r = np.asarray(fixed.release.q_r_rad)
     qd_r = np.asarray(fixed.release.qd_r_radps)
-    traj = throw_trajectory(
-        TRAJECTORY_ORDERS[order], t_c_s, q_c, qd_c, q_r, qd_r, fixed.release_offset_s, fixed.final_offset_s
-    )
+    traj = uct_trajectory(order, t_c_s, q_c, qd_c, fixed)
     violations = traj.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
     if violations:
-        reason = classify_violations(order, t_c_s, q_c, q_r, qd_r, fixed, violations)
+        reason = classify_violations(order, t_c_s, q_c, fixed, violations)
         return ThrowRejected(reason, _describe(violations), violations)
     t_r = t_c_s + fixed.release_offset_s
     return ThrowPlan(
@@ -170,15 +180,12 @@ def throw_speed_ratio_fn(scenario, design, planner: str | None = None):
         return None
     planner = planner or scenario.throw.planner
     order = scenario.throw.order
-    q_r, qd_r = np.asarray(fixed.release.q_r_rad), np.asarray(fixed.release.qd_r_radps)
 
     def ratio(q_c, qd_c) -> float:
         if planner == "sequential":
             traj, _, _ = sequential_trajectory(order, 0.0, q_c, qd_c, fixed, scenario.throw.sequential_rest_s)
         else:
-            traj = throw_trajectory(
-                TRAJECTORY_ORDERS[order], 0.0, q_c, qd_c, q_r, qd_r, fixed.release_offset_s, fixed.final_offset_s
-            )
+            traj = uct_trajectory(order, 0.0, q_c, qd_c, fixed)
         return traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
 
     return ratio
