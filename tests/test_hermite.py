@@ -105,7 +105,7 @@ def test_sequential_stop_is_within_rated_acceleration(q_c, speed_fraction, rest_
     q_c = np.asarray(q_c)
     qd_c = np.asarray(speed_fraction) * VELOCITY_LIMIT_RADPS
     rel = ReleaseState(list(q_c + 0.3), list(0.5 * VELOCITY_LIMIT_RADPS), [0, 0, 1], [1, 0, 1], [2, 0, 0], 0.5, 0.5, 0.0)
-    fixed = FixedRelease(rel, list(q_c + 0.4), [0.0] * 7, 0.45, 0.60, 0.9)
+    fixed = FixedRelease(rel, list(q_c + 0.4), [0.0] * 7, 0.45, 0.60, 0.9, 1, 1)
     traj, t_stop, t_throw = sequential_trajectory(order, 1.0, q_c, qd_c, fixed, rest_s)
     assert t_throw - t_stop == pytest.approx(rest_s)
     ts = np.linspace(1.0, t_stop, 201)[:-1]  # at t_stop itself the next segment begins

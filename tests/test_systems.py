@@ -7,7 +7,7 @@ from pydrake.systems.analysis import Simulator
 from catchthrow import kinematics
 from catchthrow.config import load_scenario
 from catchthrow.fsm import Mode
-from catchthrow.intercept import BallPrediction, CatchPlan, NoCatch, plan_catch, reachable_times
+from catchthrow.intercept import BallPrediction, CatchPlan, NoCatch, plan_catch_for, reachable_times
 from catchthrow.launcher import nominal_launch
 from catchthrow.limits import VELOCITY_LIMIT_RADPS
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
@@ -126,16 +126,13 @@ def test_planner_fails_with_the_selectors_reason(scenario, design, reason):
 def _plan_first_catch(scenario, design, t_now_s, q_now_rad=None):
     launch = nominal_launch(scenario)
     c = scenario.catch
-    return plan_catch(
+    return plan_catch_for(
+        c,
         BallPrediction(0.0, launch.position_m, launch.velocity_mps),
         t_now_s=t_now_s,
         q_now_rad=design.q_ready_rad if q_now_rad is None else q_now_rad,
         qd_now_radps=np.zeros(7),
         base_m=scenario.base_position_m(),
-        ee_velocity_fraction=c.ee_velocity_fraction,
-        min_lead_s=c.min_lead_s,
-        speed_fraction_max=c.speed_fraction_max,
-        intercept_samples=c.intercept_samples,
         rng=np.random.default_rng(0),
         q_ready_rad=design.q_ready_rad,
     )

@@ -135,11 +135,33 @@ class Catch:
         selector_seed: seed of the grasp selector (paper: 300).
         ready_shoulder_distance_m: the arm waits with the ball point where
             the nominal ball path first comes this close to the shoulder.
-            Chosen with `benchmarks/ready_posture_sweep.py` on 60 launches
-            disjoint from the trial and design seeds (20000–20059): caught /
-            caught with a throwable uct catch state = 26/21 at 0.6 m, 50/35
-            at 0.7, 52/1 at 0.8, 53/12 at 0.9. Farther out catches more, but
-            the fixed release state then suits fewer of the catches.
+        ramp_fraction: shape of the catch motion to the intercept: 0 is one
+            cubic Hermite segment (speed peaks at 1.5x the mean); a in
+            (0, 0.5] is a trapezoidal velocity profile with ramps of a·T at
+            each end (peak 1/(1 - a) of the mean, see
+            `intercept.catch_motion`).
+        approach_tilts_deg: palm tilts (deg) from facing the oncoming ball
+            squarely that the selector tries at each intercept, in the plane
+            of the approach axis and the shoulder-to-ball line (positive
+            folds the elbow). [0] is the squarely facing palm only.
+
+    The last three were chosen with `benchmarks/catch_design_sweep.py` on 60
+    launches disjoint from the trial and design seeds (20000–20059), counting
+    first plans that catch / that catch with a throwable `uct` catch state,
+    planned at 0.031 s (ground truth) and 0.125 s (camera):
+
+        tilts [0], distance 0.7, ramp 0 (before)   49/35   42/34
+        tilts [-10, 0, 10]                         52/50   49/47
+        tilts [-20, -10, 0, 10, 20]                58/55   55/55
+          + ramp 0.2 / 0.25                        59/51 58/50 / 58/48 57/48
+          + distance 0.6 / 0.8 / 0.9               45/35 37/30 / 59/55 59/55 / 60/55 60/55
+        distance 0.8, tilts ±30 in 10° steps       60/54   60/56
+        distance 0.8, tilts [-20, 0, 20]           59/55   59/55  (chosen: as good, half the planning time)
+
+    The trapezoid reaches more intercepts but fewer that the fixed release
+    suits, so it stays off; the tilt is what lets one release state serve
+    most catches (it is the only freedom that changes the elbow angle at a
+    given ball point).
     """
 
     epsilon_c_m: float = 0.05
@@ -150,7 +172,9 @@ class Catch:
     speed_fraction_max: float = 0.95
     intercept_samples: int = 24
     selector_seed: int = 300
-    ready_shoulder_distance_m: float = 0.7
+    ready_shoulder_distance_m: float = 0.8
+    ramp_fraction: float = 0.0
+    approach_tilts_deg: list[float] = dc.field(default_factory=lambda: [-20.0, 0.0, 20.0])
 
 
 @dc.dataclass
@@ -471,6 +495,11 @@ def validate(s: Scenario, *, check_reach: bool = True) -> None:
     _require(0.0 <= C.commit_before_intercept_s <= 1.0, "catch.commit_before_intercept_s", C.commit_before_intercept_s, "0 to 1 s")
     _require(0.0 < C.speed_fraction_max <= 1.0, "catch.speed_fraction_max", C.speed_fraction_max, "0 < f ≤ 1")
     _require(2 <= C.intercept_samples <= 500, "catch.intercept_samples", C.intercept_samples, "2 to 500")
+    _require(0.0 <= C.ramp_fraction <= 0.5, "catch.ramp_fraction", C.ramp_fraction, "0 to 0.5")
+    _require(
+        1 <= len(C.approach_tilts_deg) <= 9 and all(abs(x) <= 45.0 for x in C.approach_tilts_deg),
+        "catch.approach_tilts_deg", C.approach_tilts_deg, "1 to 9 angles, each within ±45 deg",
+    )
     Th = s.throw
     _require(Th.planner in ("uct", "sequential"), "throw.planner", Th.planner, "'uct' or 'sequential'")
     _require(Th.order in ("cubic", "quintic"), "throw.order", Th.order, "'cubic' or 'quintic'")

@@ -16,6 +16,10 @@ from catchthrow import kinematics
 from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 IK_MARGIN_RAD = np.deg2rad(3.0)
+# A solve whose normalised error has not fallen below STALL_RATIO of its value
+# STALL_WINDOW iterations earlier is abandoned as not converging.
+STALL_WINDOW = 10
+STALL_RATIO = 0.5
 
 
 @dataclass(frozen=True)
@@ -29,9 +33,9 @@ class IkResult:
 def _orthonormal_complement(y: np.ndarray) -> np.ndarray:
     """2x3 rows spanning the plane orthogonal to unit vector y."""
     a = np.array([1.0, 0.0, 0.0]) if abs(y[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(y, a)
+    e1 = kinematics.cross3(y, a)
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(y, e1)
+    e2 = kinematics.cross3(y, e1)
     return np.stack([e1, e2])
 
 
@@ -61,27 +65,33 @@ def solve_catch_ik(
     q = np.clip(np.asarray(q_seed_rad, float).copy(), -lim, lim)
     W = VELOCITY_LIMIT_RADPS  # scale joints by their speed: fast joints move more
     pos_err = axis_err = np.inf
-    for _ in range(max_iterations):
-        poses = kinematics.link_poses(q)
-        X_0G = poses[-1] @ kinematics.GRIPPER_MOUNT
-        p = X_0G[:3, :3] @ kinematics.P_GB_M + X_0G[:3, 3]
+    err_window_start = np.inf
+    for k in range(max_iterations):
+        X_0G, p, J = kinematics.gripper_pose_point_and_jacobian(q)
         y = X_0G[:3, 1]
         e_p = p_target_base_m - p
-        rot = np.cross(y, y_des)  # rotation that brings y onto y_des (small angle)
+        rot = kinematics.cross3(y, y_des)  # rotation that brings y onto y_des (small angle)
         pos_err = float(np.linalg.norm(e_p))
         axis_err = float(np.arccos(np.clip(y @ y_des, -1.0, 1.0)))
         if pos_err < position_tolerance_m and axis_err < axis_tolerance_rad:
             return IkResult(q, pos_err, axis_err, True)
-        J = kinematics.spatial_jacobian(q)
+        if k % STALL_WINDOW == 0:
+            # Give up on a stalled solve (target out of reach, joint at its
+            # clamp): warm-started solves converge in 2-3 steps, and the
+            # failing ones were 90 % of the selector's time (profiled).
+            err = pos_err / position_tolerance_m + axis_err / axis_tolerance_rad
+            if err > STALL_RATIO * err_window_start:
+                break
+            err_window_start = err
         S = _orthonormal_complement(y)
         A = np.vstack([J[3:], S @ J[:3]]) * W[None, :]
         e = np.concatenate([e_p, S @ rot])
         AAt = A @ A.T + damping * np.eye(5)
-        dx = A.T @ np.linalg.solve(AAt, e)
-        # Null-space posture pull.
-        N = np.eye(7) - A.T @ np.linalg.solve(AAt, A)
-        dx += N @ (posture_gain * (q_posture_rad - q) / W)
-        dq = W * dx
+        # Task step A⁺e plus the posture pull r projected on the null space,
+        # (I − A⁺A) r, from one solve.
+        r = posture_gain * (q_posture_rad - q) / W
+        sol = np.linalg.solve(AAt, np.column_stack([e, A @ r]))
+        dq = W * (A.T @ (sol[:, 0] - sol[:, 1]) + r)
         step = np.max(np.abs(dq))
         if step > 0.5:
             dq *= 0.5 / step

@@ -33,6 +33,8 @@ FOLLOW_THROUGH_S = 0.2
 # below it; such intercepts lose to any that stays under it.
 THROW_RATIO_TARGET = 0.97
 THROW_INFEASIBLE_PENALTY = 10.0
+# Among otherwise equal intercepts, the palm facing the ball squarely wins.
+TILT_PENALTY_PER_RAD = 0.1
 
 
 @dataclass(frozen=True)
@@ -60,6 +62,7 @@ class CatchPlan:
     p_intercept_m: np.ndarray  # world
     trajectory: CubicHermiteTrajectory
     peak_speed_ratio: float
+    approach_tilt_deg: float = 0.0  # palm tilt from facing the oncoming ball
 
 
 @dataclass(frozen=True)
@@ -98,13 +101,46 @@ def ready_posture(prediction: BallPrediction, base_m, shoulder_distance_m: float
     return ik.q_rad
 
 
-def _motion(t_now, q_now, qd_now, t_i, q_i, qd_i):
+def catch_motion(t_now, q_now, qd_now, t_i, q_i, qd_i, ramp_fraction: float = 0.0):
+    """C¹ motion: (t_now, q_now, q̇_now) → (t_i, q_i, q̇_i) → rest FOLLOW_THROUGH_S later.
+
+    `ramp_fraction` a = 0: one cubic Hermite segment to the intercept (its
+    speed peaks at 1.5× the mean from rest). a in (0, 0.5]: per joint a
+    trapezoidal velocity profile, linear ramps over the first and last a·T
+    and a constant cruise between, as three Hermite segments that reproduce
+    it exactly (each phase is a quadratic). The cruise speed is
+    (Δq/T − a(q̇_now + q̇_i)/2)/(1 − a), so from rest the peak is 1/(1 − a)
+    of the mean and the peak acceleration Δq/(a(1 − a)T²), against the
+    cubic's 6 Δq/T² (a = 0.25: 1.33× the mean, 5.3 Δq/T²).
+    The follow-through decelerates linearly to rest.
+    """
+    q_now, qd_now = np.asarray(q_now, float), np.asarray(qd_now, float)
     q_end = q_i + qd_i * FOLLOW_THROUGH_S / 2  # linear deceleration to rest
-    return CubicHermiteTrajectory(
-        [t_now, t_i, t_i + FOLLOW_THROUGH_S],
-        [q_now, q_i, q_end],
-        [qd_now, qd_i, np.zeros(7)],
-    )
+    tail = ([t_i, t_i + FOLLOW_THROUGH_S], [q_i, q_end], [qd_i, np.zeros(7)])
+    if ramp_fraction <= 0.0:
+        return CubicHermiteTrajectory([t_now] + tail[0], [q_now] + tail[1], [qd_now] + tail[2])
+    a = float(ramp_fraction)
+    T = t_i - t_now
+    v_cruise = ((q_i - q_now) / T - a * (qd_now + qd_i) / 2) / (1 - a)
+    t1, q1 = t_now + a * T, q_now + (qd_now + v_cruise) / 2 * (a * T)
+    times, qs, qds = [t_now, t1], [q_now, q1], [qd_now, v_cruise]
+    if a < 0.5:  # a cruise phase (at a = 0.5 the two ramps meet)
+        times.append(t_i - a * T)
+        qs.append(q1 + v_cruise * (1 - 2 * a) * T)
+        qds.append(v_cruise)
+    return CubicHermiteTrajectory(times + tail[0], qs + tail[1], qds + tail[2])
+
+
+def tilted_axis(approach: np.ndarray, toward: np.ndarray, tilt_rad: float) -> np.ndarray:
+    """`approach` rotated by tilt_rad in the plane it spans with `toward`
+    (positive: towards `toward`)."""
+    n = np.cross(approach, toward)
+    norm = np.linalg.norm(n)
+    if norm < 1e-9 or tilt_rad == 0.0:
+        return approach
+    n /= norm
+    # Rodrigues with n ⟂ approach.
+    return np.cos(tilt_rad) * approach + np.sin(tilt_rad) * np.cross(n, approach)
 
 
 def plan_catch(
@@ -122,6 +158,8 @@ def plan_catch(
     q_ready_rad: np.ndarray,
     horizon_s: float = 2.0,
     throw_speed_ratio=None,
+    ramp_fraction: float = 0.0,
+    approach_tilts_deg=(0.0,),
 ) -> CatchPlan | NoCatch:
     """Best reachable intercept from the current planned arm state.
 
@@ -132,6 +170,13 @@ def plan_catch(
     ratio of the throw that would follow), intercepts whose throw stays
     within rated speed are preferred: a catch that cannot be thrown on is
     chosen only when no other can be reached.
+
+    At every intercept time the palm faces the oncoming ball, or is tilted
+    by each of `approach_tilts_deg` from that direction in the plane of the
+    approach axis and the shoulder-to-ball line (positive: the wrist moves
+    towards the shoulder, folding the elbow). The tilt is the only freedom
+    that changes the elbow angle at a given ball point, and so the gap to
+    the fixed release state.
     """
     base_m = np.asarray(base_m, float)
     in_zone = reachable_times(prediction, base_m, t_now_s, t_now_s + horizon_s)
@@ -149,43 +194,49 @@ def plan_catch(
     best: CatchPlan | None = None
     best_score = np.inf
     worst_reason = "workspace_boundary"
-    prev_q = np.asarray(q_ready_rad, float)
+    tilts_rad = np.deg2rad(np.asarray(approach_tilts_deg, float))
+    prev_q = [np.asarray(q_ready_rad, float)] * len(tilts_rad)  # warm start per tilt
+    shoulder_m = np.array([0.0, 0.0, SHOULDER_HEIGHT_M])
     for t_i in candidates:
         p_world = prediction.position(t_i)
         v_ball = prediction.velocity(t_i)
-        approach = -v_ball / np.linalg.norm(v_ball)
-        ik = solve_catch_ik(p_world - base_m, approach, prev_q, q_ready_rad, max_iterations=60)
-        if not ik.converged:
-            # One seeded restart near the ready posture.
-            q_try = q_ready_rad + rng.normal(scale=0.3, size=7)
-            ik = solve_catch_ik(p_world - base_m, approach, q_try, q_ready_rad, max_iterations=100)
+        facing = -v_ball / np.linalg.norm(v_ball)
+        for k, tilt_rad in enumerate(tilts_rad):
+            approach = tilted_axis(facing, p_world - base_m - shoulder_m, tilt_rad)
+            ik = solve_catch_ik(p_world - base_m, approach, prev_q[k], q_ready_rad, max_iterations=60)
             if not ik.converged:
+                # One seeded restart near the ready posture.
+                q_try = q_ready_rad + rng.normal(scale=0.3, size=7)
+                ik = solve_catch_ik(p_world - base_m, approach, q_try, q_ready_rad, max_iterations=100)
+                if not ik.converged:
+                    continue
+            prev_q[k] = ik.q_rad
+            qd_i = min_norm_joint_velocity(ik.q_rad, ee_velocity_fraction * v_ball)
+            if np.any(np.abs(qd_i) > speed_fraction_max * VELOCITY_LIMIT_RADPS):
                 continue
-        prev_q = ik.q_rad
-        qd_i = min_norm_joint_velocity(ik.q_rad, ee_velocity_fraction * v_ball)
-        if np.any(np.abs(qd_i) > speed_fraction_max * VELOCITY_LIMIT_RADPS):
-            continue
-        traj = _motion(t_now_s, q_now_rad, qd_now_radps, t_i, ik.q_rad, qd_i)
-        violations = traj.limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS)
-        if violations:
-            worst_reason = "perception_latency"  # reachable in space, not in time
-            continue
-        ratio = traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
-        score = ratio + 0.05 * float(np.linalg.norm((ik.q_rad - q_ready_rad) / VELOCITY_LIMIT_RADPS))
-        if throw_speed_ratio is not None:
-            throw_ratio = throw_speed_ratio(ik.q_rad, qd_i)
-            score += throw_ratio + (THROW_INFEASIBLE_PENALTY if throw_ratio > THROW_RATIO_TARGET else 0.0)
-        if score < best_score:
-            best_score = score
-            best = CatchPlan(
-                t_plan_s=t_now_s,
-                t_intercept_s=float(t_i),
-                q_intercept_rad=ik.q_rad,
-                qd_intercept_radps=qd_i,
-                p_intercept_m=p_world,
-                trajectory=traj,
-                peak_speed_ratio=ratio,
-            )
+            traj = catch_motion(t_now_s, q_now_rad, qd_now_radps, t_i, ik.q_rad, qd_i, ramp_fraction)
+            violations = traj.limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS)
+            if violations:
+                worst_reason = "perception_latency"  # reachable in space, not in time
+                continue
+            ratio = traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
+            score = ratio + 0.05 * float(np.linalg.norm((ik.q_rad - q_ready_rad) / VELOCITY_LIMIT_RADPS))
+            score += TILT_PENALTY_PER_RAD * abs(float(tilt_rad))
+            if throw_speed_ratio is not None:
+                throw_ratio = throw_speed_ratio(ik.q_rad, qd_i)
+                score += throw_ratio + (THROW_INFEASIBLE_PENALTY if throw_ratio > THROW_RATIO_TARGET else 0.0)
+            if score < best_score:
+                best_score = score
+                best = CatchPlan(
+                    t_plan_s=t_now_s,
+                    t_intercept_s=float(t_i),
+                    q_intercept_rad=ik.q_rad,
+                    qd_intercept_radps=qd_i,
+                    p_intercept_m=p_world,
+                    trajectory=traj,
+                    peak_speed_ratio=ratio,
+                    approach_tilt_deg=float(np.rad2deg(tilt_rad)),
+                )
     if best is None:
         if worst_reason == "perception_latency":
             return NoCatch(
@@ -195,3 +246,17 @@ def plan_catch(
             )
         return NoCatch("workspace_boundary", "no intercept on the predicted path has an IK solution in the limits")
     return best
+
+
+def plan_catch_for(catch, prediction: BallPrediction, **kwargs) -> CatchPlan | NoCatch:
+    """`plan_catch` with the scenario's `Catch` settings."""
+    return plan_catch(
+        prediction,
+        ee_velocity_fraction=catch.ee_velocity_fraction,
+        min_lead_s=catch.min_lead_s,
+        speed_fraction_max=catch.speed_fraction_max,
+        intercept_samples=catch.intercept_samples,
+        ramp_fraction=catch.ramp_fraction,
+        approach_tilts_deg=tuple(catch.approach_tilts_deg),
+        **kwargs,
+    )

@@ -18,6 +18,8 @@ from the same table and checked against this module in the tests.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 NUM_JOINTS = 7
@@ -62,13 +64,26 @@ def _mdh_transform(alpha_rad: float, a_m: float, theta_rad: float, d_m: float) -
     )
 
 
+_COS_ALPHA = [math.cos(a) for a in MDH_ALPHA_RAD]
+_SIN_ALPHA = [math.sin(a) for a in MDH_ALPHA_RAD]
+
+
 def link_poses(q_rad: np.ndarray) -> np.ndarray:
-    """Poses X_0i of frames 1..7 in the base frame, shape (7, 4, 4)."""
-    q_rad = np.asarray(q_rad, dtype=float)
+    """Poses X_0i of frames 1..7 in the base frame, shape (7, 4, 4).
+
+    Same product as `_mdh_transform`, with the constant alpha terms hoisted
+    and scalar trigonometry (planners call this in tight loops)."""
     poses = np.empty((NUM_JOINTS, 4, 4))
     X = np.eye(4)
-    for i in range(NUM_JOINTS):
-        X = X @ _mdh_transform(MDH_ALPHA_RAD[i], MDH_A_M[i], q_rad[i], MDH_D_M[i])
+    T = np.zeros((4, 4))
+    T[3, 3] = 1.0
+    for i, theta in enumerate(np.asarray(q_rad, dtype=float).tolist()):
+        ca, sa, d = _COS_ALPHA[i], _SIN_ALPHA[i], MDH_D_M[i]
+        ct, st = math.cos(theta), math.sin(theta)
+        T[0, 0], T[0, 1], T[0, 3] = ct, -st, MDH_A_M[i]
+        T[1, 0], T[1, 1], T[1, 2], T[1, 3] = st * ca, ct * ca, -sa, -sa * d
+        T[2, 0], T[2, 1], T[2, 2], T[2, 3] = st * sa, ct * sa, ca, ca * d
+        X = X @ T
         poses[i] = X
     return poses
 
@@ -89,12 +104,24 @@ def point_position(q_rad: np.ndarray, p_GP_m: np.ndarray = P_GB_M) -> np.ndarray
     return X[:3, :3] @ np.asarray(p_GP_m, dtype=float) + X[:3, 3]
 
 
-def spatial_jacobian(q_rad: np.ndarray, p_GP_m: np.ndarray = P_GB_M) -> np.ndarray:
-    """6x7 geometric Jacobian [J_w; J_v] of a point fixed in G, base frame.
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a × b for (..., 3) arrays, without np.cross's axis handling
+    (which dominated the IK's profile)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
-    Column i is [z_i; z_i x (p - o_i)] for revolute joint i with axis z_i
-    through o_i (both from the MDH frames).
-    """
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b for two 3-vectors (scalar arithmetic: cheaper than np.cross)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+def gripper_pose_point_and_jacobian(q_rad: np.ndarray, p_GP_m: np.ndarray = P_GB_M):
+    """(X_0G, p, J) from one forward pass: the gripper pose, the position of a
+    point fixed in G, and its 6x7 geometric Jacobian [J_w; J_v]."""
     poses = link_poses(q_rad)
     X_0G = poses[-1] @ GRIPPER_MOUNT
     p = X_0G[:3, :3] @ np.asarray(p_GP_m, dtype=float) + X_0G[:3, 3]
@@ -102,8 +129,17 @@ def spatial_jacobian(q_rad: np.ndarray, p_GP_m: np.ndarray = P_GB_M) -> np.ndarr
     o = poses[:, :3, 3]  # (7, 3) joint origins
     J = np.empty((6, NUM_JOINTS))
     J[:3] = z.T
-    J[3:] = np.cross(z, p - o).T
-    return J
+    J[3:] = cross_rows(z, p - o).T
+    return X_0G, p, J
+
+
+def spatial_jacobian(q_rad: np.ndarray, p_GP_m: np.ndarray = P_GB_M) -> np.ndarray:
+    """6x7 geometric Jacobian [J_w; J_v] of a point fixed in G, base frame.
+
+    Column i is [z_i; z_i x (p - o_i)] for revolute joint i with axis z_i
+    through o_i (both from the MDH frames).
+    """
+    return gripper_pose_point_and_jacobian(q_rad, p_GP_m)[2]
 
 
 def translational_jacobian(q_rad: np.ndarray, p_GP_m: np.ndarray = P_GB_M) -> np.ndarray:

@@ -7,8 +7,8 @@ Two problems:
 - `min_speed_release`: the smallest fraction of rated joint speed with which
   ANY release state lands on the target (the `feasibility` command);
 - `plan_fixed_release`: the paper's offline (q_r, q̇_r, q_f, q̇_f) for `uct`,
-  chosen so that the throw from a nominal catch state is as gentle as it can
-  be, within `speed_fraction_max` of rated speed.
+  chosen so that the throws from as many design catch states as it can suit
+  are as gentle as they can be, within `speed_fraction_max` of rated speed.
 """
 
 from __future__ import annotations
@@ -185,7 +185,9 @@ class FixedRelease:
     qd_f_radps: list[float]
     release_offset_s: float
     final_offset_s: float
-    nominal_throw_speed_ratio: float  # worst peak over the design catch states
+    nominal_throw_speed_ratio: float  # worst peak over the design catch states it was planned for
+    design_states_covered: int  # design catch states whose throw is within the design's ratio target
+    design_states_total: int
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -215,6 +217,58 @@ def throw_trajectory(order_cls, t_c, q_c, qd_c, q_r, qd_r, release_offset_s, fin
     )
 
 
+def _throw_bounds_affine(catch_states, release_offset_s, final_offset_s, tau):
+    """(G, h) with G x + h ≥ 0 ⇔ every design throw within |q̇_j| ≤ s q̇max_j
+    and |q_j| ≤ rated limit at the sample times tau, for
+    x = (q_r, q̇_r / q̇max, s).
+
+    A Hermite is linear in its knot values, so a throw's velocity and
+    position at a fixed time are affine in (q_r, q̇_r) (q_f = q_r + q̇_r
+    tail/2 is linear too), joint by joint with the same coefficients: the
+    constraints are linear, and their Jacobian is constant.
+    """
+    z, one = np.zeros(7), np.ones(7)
+
+    def sampled(q_c, qd_c, q_r, qd_r):
+        tr = throw_trajectory(CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
+        return tr.velocity(tau), tr.position(tau)  # (n_tau, 7) each
+
+    v_q, p_q = (a[:, 0] for a in sampled(z, z, one, z))  # d/dq_r,j
+    v_u, p_u = (a[:, 0] for a in sampled(z, z, z, one))  # d/dq̇_r,j
+    lim_q = POSITION_LIMIT_RAD  # what the trial checks; q_r itself keeps the margin (bounds)
+    n_tau = len(tau)
+    rows_G, rows_h = [], []
+    for q_c, qd_c in catch_states:
+        v0, p0 = sampled(q_c, qd_c, z, z)
+        for j in range(7):
+            # velocity / rated as a function of x
+            gv = np.zeros((n_tau, 15))
+            gv[:, j] = v_q / VELOCITY_LIMIT_RADPS[j]
+            gv[:, 7 + j] = v_u  # q̇_r,j = u_j q̇max_j, divided by q̇max_j again
+            hv = v0[:, j] / VELOCITY_LIMIT_RADPS[j]
+            gp = np.zeros((n_tau, 15))
+            gp[:, j] = p_q / lim_q[j]
+            gp[:, 7 + j] = p_u * VELOCITY_LIMIT_RADPS[j] / lim_q[j]
+            hp = p0[:, j] / lim_q[j]
+            s_col = np.zeros((n_tau, 15))
+            s_col[:, 14] = 1.0
+            rows_G += [s_col - gv, s_col + gv, -gp, gp]
+            rows_h += [-hv, hv, 1 - hp, 1 + hp]
+    return np.vstack(rows_G), np.concatenate(rows_h)
+
+
+def throw_speed_ratios(q_r, qd_r, catch_states, release_offset_s, final_offset_s) -> np.ndarray:
+    """Peak |q̇_j| / q̇max_j of the cubic throw from each catch state."""
+    return np.array(
+        [
+            throw_trajectory(
+                CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s
+            ).peak_speed_ratio(VELOCITY_LIMIT_RADPS)
+            for q_c, qd_c in catch_states
+        ]
+    )
+
+
 def plan_fixed_release(
     base_m,
     target_m,
@@ -223,17 +277,26 @@ def plan_fixed_release(
     release_offset_s: float,
     final_offset_s: float,
     speed_fraction_max: float,
+    ratio_target: float = 0.95,
+    min_covered_fraction: float = 0.5,
     min_release_height_m: float = 0.3,
     starts: int = 12,
     seed: int = 0,
 ) -> FixedRelease | None:
-    """Offline (q_r, q̇_r): lands on the target, and the cubic throws from the
-    design catch states (q_c, q̇_c) are as gentle as possible.
+    """Offline (q_r, q̇_r) for `uct`: lands on the target, and suits as many
+    of the design catch states (q_c, q̇_c) as it can.
 
-    min s  s.t. every design throw's |q̇_j(t)| ≤ s q̇max_j (sampled), positions
-    within limits less 5°, |q̇_r,j| ≤ speed_fraction_max q̇max_j, landing =
-    target, release height ≥ min_release_height_m. SLSQP, multi-start
-    from the catch states themselves and seeded perturbations of them.
+    Min-max first: min s  s.t. every design throw's |q̇_j(t)| ≤ s q̇max_j
+    (sampled), positions within the rated limits (q_r within them less 5°), |q̇_r,j| ≤
+    speed_fraction_max q̇max_j, landing = target, release height ≥
+    min_release_height_m. SLSQP, multi-start from the catch states and
+    seeded perturbations of them. Then, while the worst throw needs more
+    than `ratio_target` of rated speed, the catch state it comes from is
+    dropped and the problem solved again from the last solution (while at
+    least `min_covered_fraction` of the states remain): one state that no
+    single release suits would otherwise set the release for all the
+    others, and a release that suits most catches is worth more than one
+    that suits none of them well.
     """
     base_m, target_m = np.asarray(base_m, float), np.asarray(target_m, float)
     rng = np.random.default_rng(seed)
@@ -241,59 +304,84 @@ def plan_fixed_release(
     tau = np.concatenate([np.linspace(0, release_offset_s, 24), release_offset_s + np.linspace(0, tail, 8)[1:]])
     lim_q = POSITION_LIMIT_RAD - POSITION_MARGIN_RAD
 
-    def throws(x):
-        q_r, qd_r = x[:7], x[7:14] * VELOCITY_LIMIT_RADPS
-        for q_c, qd_c in catch_states:
-            yield throw_trajectory(CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
-
-    def ineq(x):
-        s = x[14]
-        parts = [[kinematics.point_position(x[:7])[2] + base_m[2] - target_m[2] - min_release_height_m]]
-        for tr in throws(x):
-            v = tr.velocity(tau) / VELOCITY_LIMIT_RADPS
-            p = tr.position(tau) / lim_q
-            parts += [(s - v).ravel(), (s + v).ravel(), (1 - p).ravel(), (1 + p).ravel()]
-        return np.concatenate(parts)
+    def height(x):
+        return np.array([kinematics.point_position(x[:7])[2] + base_m[2] - target_m[2] - min_release_height_m])
 
     def eq(x):
         return _landing_residual(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, base_m, target_m)
 
     f = speed_fraction_max
     bounds = [(-x, x) for x in lim_q] + [(-f, f)] * 7 + [(0.0, 3.0)]
-    best = None
-    angles = np.deg2rad(np.linspace(-10, 70, 17))
-    for k in range(starts):
-        q_c, qd_c = catch_states[k % len(catch_states)]
-        q0 = np.clip(q_c + (rng.normal(scale=0.4, size=7) if k >= len(catch_states) else 0), -lim_q, lim_q)
-        qd0 = _initial_guess(q0, base_m, target_m, angles)
-        if qd0 is None:
-            continue
-        u0 = np.clip(qd0 / VELOCITY_LIMIT_RADPS, -f, f)
-        x0 = np.concatenate([q0, u0, [1.0]])
+
+    def solve(states, x0):
+        G, h = _throw_bounds_affine(states, release_offset_s, final_offset_s, tau)
         res = minimize(
             lambda x: x[14],
             x0,
             jac=lambda x: np.eye(15)[14],
             method="SLSQP",
             bounds=bounds,
-            constraints=[{"type": "eq", "fun": eq}, {"type": "ineq", "fun": ineq}],
+            constraints=[
+                {"type": "eq", "fun": eq},
+                {"type": "ineq", "fun": lambda x: G @ x + h, "jac": lambda x: G},
+                {"type": "ineq", "fun": height},
+            ],
             options={"maxiter": 200, "ftol": 1e-9},
         )
         x = res.x
-        if np.max(np.abs(eq(x))) > 1e-7 or np.min(ineq(x)) < -1e-6:
-            continue
-        if best is None or x[14] < best[14]:
-            best = x
+        if np.max(np.abs(eq(x))) > 1e-7 or np.min(G @ x + h) < -1e-6 or height(x)[0] < -1e-6:
+            return None
+        return x
+
+    def multistart(states):
+        best = None
+        angles = np.deg2rad(np.linspace(-10, 70, 17))
+        for k in range(starts):
+            q_c, qd_c = states[k % len(states)]
+            q0 = np.clip(q_c + (rng.normal(scale=0.4, size=7) if k >= len(states) else 0), -lim_q, lim_q)
+            qd0 = _initial_guess(q0, base_m, target_m, angles)
+            if qd0 is None:
+                continue
+            u0 = np.clip(qd0 / VELOCITY_LIMIT_RADPS, -f, f)
+            x = solve(states, np.concatenate([q0, u0, [1.0]]))
+            if x is not None and (best is None or x[14] < best[14]):
+                best = x
+        return best
+
+    covered = list(catch_states)
+    best = multistart(covered)
     if best is None:
-        return None
+        # Some state admits no throw within the position limits at all (a
+        # catch close to a stop, moving towards it): grow the set from the
+        # first (nominal) state instead, keeping each state that leaves the
+        # problem feasible.
+        covered = catch_states[:1]
+        best = multistart(covered)
+        if best is None:
+            return None
+        for state in catch_states[1:]:
+            x = solve(covered + [state], best)
+            if x is not None:
+                covered, best = covered + [state], x
+    while len(covered) - 1 >= min_covered_fraction * len(catch_states):
+        ratios = throw_speed_ratios(best[:7], best[7:14] * VELOCITY_LIMIT_RADPS, covered, release_offset_s, final_offset_s)
+        if ratios.max() <= ratio_target:
+            break
+        trial = covered[: int(np.argmax(ratios))] + covered[int(np.argmax(ratios)) + 1 :]
+        x = solve(trial, best)
+        if x is None:
+            break
+        covered, best = trial, x
     q_r, qd_r = best[:7], best[7:14] * VELOCITY_LIMIT_RADPS
     q_f, qd_f = final_state(q_r, qd_r, tail)
-    peak = max(tr.peak_speed_ratio(VELOCITY_LIMIT_RADPS) for tr in throws(best))
+    all_ratios = throw_speed_ratios(q_r, qd_r, catch_states, release_offset_s, final_offset_s)
     return FixedRelease(
         release=release_state(q_r, qd_r, base_m, target_m),
         q_f_rad=q_f.tolist(),
         qd_f_radps=qd_f.tolist(),
         release_offset_s=release_offset_s,
         final_offset_s=final_offset_s,
-        nominal_throw_speed_ratio=float(peak),
+        nominal_throw_speed_ratio=float(throw_speed_ratios(q_r, qd_r, covered, release_offset_s, final_offset_s).max()),
+        design_states_covered=int(np.sum(all_ratios <= ratio_target)),
+        design_states_total=len(catch_states),
     )

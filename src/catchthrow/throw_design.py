@@ -22,8 +22,11 @@ from catchthrow.launcher import draw_launch, nominal_launch
 from catchthrow.release import FixedRelease, plan_fixed_release
 from catchthrow.throw_planning import throw_speed_ratio_fn
 
-DESIGN_VERSION = 4
-DESIGN_SAMPLES = 12  # design launches besides the nominal one
+DESIGN_VERSION = 5
+DESIGN_SAMPLES = 24  # design launches besides the nominal one
+# The fixed release suits a design catch state when its throw needs at most
+# this share of rated joint speed (headroom for the measured catch state).
+DESIGN_RATIO_TARGET = 0.95
 
 
 @dataclass(frozen=True)
@@ -81,16 +84,13 @@ def _design_catch_states(scenario, q_ready, launches, throw_speed_ratio) -> list
     rng = np.random.default_rng([scenario.catch.selector_seed, 0])
     states = []
     for launch in launches:
-        plan = intercept.plan_catch(
+        plan = intercept.plan_catch_for(
+            scenario.catch,
             _prediction_from_launch(launch),
             t_now_s=scenario.perception.delay_s,
             q_now_rad=q_ready,
             qd_now_radps=np.zeros(7),
             base_m=base,
-            ee_velocity_fraction=scenario.catch.ee_velocity_fraction,
-            min_lead_s=scenario.catch.min_lead_s,
-            speed_fraction_max=scenario.catch.speed_fraction_max,
-            intercept_samples=scenario.catch.intercept_samples,
             rng=rng,
             q_ready_rad=q_ready,
             throw_speed_ratio=throw_speed_ratio,
@@ -120,6 +120,7 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
             release_offset_s=scenario.throw.release_offset_s,
             final_offset_s=scenario.throw.final_offset_s,
             speed_fraction_max=scenario.throw.release_speed_fraction_max,
+            ratio_target=DESIGN_RATIO_TARGET,
             seed=scenario.random_seed,
         )
         if fixed is None:

@@ -163,9 +163,11 @@ def perception_metrics(scenario, handles, root_context, fsm, launch) -> dict:
         "perception_t_usable_prediction_s": fsm.t_detect_s,
         "intercept_prediction_error_m": None,
         "perception_frame_wall_ms_p50": None,
+        "catch_approach_tilt_deg": None,
     }
     plan = fsm.catch_plan
     if plan is not None:
+        out["catch_approach_tilt_deg"] = float(plan.approach_tilt_deg)
         true_p = ballistics.position_at(launch.position_m, launch.velocity_mps, plan.t_intercept_s)
         out["intercept_prediction_error_m"] = float(np.linalg.norm(np.asarray(plan.p_intercept_m) - true_p))
     predictor = handles.predictor

@@ -17,7 +17,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from catchthrow.config import Catch
-from catchthrow.intercept import CatchPlan, NoCatch, plan_catch
+from catchthrow.intercept import CatchPlan, NoCatch, plan_catch_for
 
 REPLAN_SHIFT_M = 0.005
 
@@ -70,16 +70,13 @@ class GraspSelector(LeafSystem):
         else:
             q_now, qd_now = self._q_ready, np.zeros(7)
         rng = np.random.default_rng([self._cfg.selector_seed, self._trial_seed, s.calls])
-        new = plan_catch(
+        new = plan_catch_for(
+            self._cfg,
             prediction,
             t_now_s=t,
             q_now_rad=q_now,
             qd_now_radps=qd_now,
             base_m=self._base_m,
-            ee_velocity_fraction=self._cfg.ee_velocity_fraction,
-            min_lead_s=self._cfg.min_lead_s,
-            speed_fraction_max=self._cfg.speed_fraction_max,
-            intercept_samples=self._cfg.intercept_samples,
             rng=rng,
             q_ready_rad=self._q_ready,
             throw_speed_ratio=self._throw_speed_ratio,
