@@ -3,7 +3,8 @@
 Pure math. Given a predicted ball path (eq. 11 from an estimated state) and
 the arm's current planned state, pick an intercept time t_i on the path the
 arm can reach within its rated limits, solve IK for the ball point p_GB with
-the palm facing the oncoming ball, give the gripper a velocity that moves
+the palm facing the oncoming ball (or tilted from it by one of the scenario's
+`catch.approach_tilts_deg`), give the gripper a velocity that moves
 with the ball (a fraction of the ball's velocity, so q̇_c ≠ 0), and build the
 C¹ motion: current state → intercept state → follow-through to rest.
 """
