@@ -4,3 +4,25 @@ import tempfile
 # Keep the per-scenario throw-design cache inside the test session, so a
 # fresh clone computes it for real and tests never see a stale file.
 os.environ.setdefault("CATCHTHROW_CACHE", tempfile.mkdtemp(prefix="catchthrow-cache-"))
+
+
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def cli_trial_300(tmp_path_factory) -> Path:
+    """`catchthrow trial --seed 300 --out DIR --html --graphviz DIR/diagram.dot`,
+    the issue's command, run once as a user would (real diagram, camera)."""
+    out = tmp_path_factory.mktemp("cli_trial_300")
+    proc = subprocess.run(
+        [sys.executable, "-m", "catchthrow.cli", "trial", "--seed", "300", "--out", str(out), "--html",
+         "--graphviz", str(out / "diagram.dot")],
+        capture_output=True, text=True, timeout=900,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    (out / "stdout.txt").write_text(proc.stdout)
+    return out

@@ -389,8 +389,16 @@ def _chromium() -> str | None:
 
 
 @pytest.mark.browser
-def test_replay_renders_in_headless_chromium(replay_html, tmp_path):
+@pytest.mark.parametrize("source", ["synthetic", "trial_command_seed_300"])
+def test_replay_renders_in_headless_chromium(source, request, tmp_path):
+    """The synthetic trial's replay, and the one `catchthrow trial --seed 300
+    --html` wrote from a real simulated trial."""
     from PIL import Image
+
+    if source == "synthetic":
+        replay_html = request.getfixturevalue("replay_html")
+    else:
+        replay_html = request.getfixturevalue("cli_trial_300") / "replay.html"
 
     chromium = _chromium()
     if chromium is None:

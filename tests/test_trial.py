@@ -23,10 +23,10 @@ def default_scenario():
     return load_scenario(scenario_name="default")
 
 
-# Seed 301 is caught and thrown on the default scenario; seed 300 (the
-# issue's example) is caught but its catch state is too far from the fixed
-# release state: config_mismatch (see test_other_seeds_end_in_a_classified_state).
-SUCCESS_SEED = 301
+# The issue's example: seed 300 on the default scenario (camera perception)
+# is caught and thrown on to the target; `test_seed_300_with_ground_truth...`
+# checks it with the ground-truth perception the issue was written for.
+SUCCESS_SEED = 300
 
 
 @pytest.fixture(scope="module")
@@ -71,6 +71,44 @@ def test_the_trace_respects_rated_limits_and_is_c1(trial_ok):
 
 
 @pytest.mark.slow
+def test_the_trial_command_on_seed_300_writes_a_successful_record_figures_replay_and_diagram(cli_trial_300):
+    import json
+
+    out = cli_trial_300
+    rec = json.loads((out / "record.json").read_text())
+    for key in SPEC_FIELDS:
+        assert key in rec, key
+    assert rec["seed"] == 300 and rec["scenario"] == "default" and rec["perception"] == "camera"
+    assert rec["success"] and rec["landing_error_m"] <= 0.041, rec["failure"]
+    assert "success" in (out / "stdout.txt").read_text()
+    with np.load(out / "trace.npz") as trace:
+        for key in TRACE_FIELDS:
+            assert key in trace.files, key
+        assert np.all(np.abs(trace["qd_radps"]) <= VELOCITY_LIMIT_RADPS * (1 + 1e-9))
+    from catchthrow.config import scenario_from_yaml
+
+    assert scenario_from_yaml((out / "scenario.yaml").read_text()) == load_scenario(scenario_name="default")
+    pngs = sorted(out.glob("*.png"))
+    assert len(pngs) >= 5 and all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+    assert "<html" in (out / "replay.html").read_text()[:2000].lower()
+    dot = (out / "diagram.dot").read_text()
+    for name in ("plant", "scene_graph", "ball_trajectory_predictor", "grasp_selector", "motion_planner", "inverse_dynamics_controller"):
+        assert name in dot, name
+
+
+@pytest.mark.slow
+def test_seed_300_with_ground_truth_is_caught_and_lands_on_target(default_scenario):
+    gt = with_overrides(default_scenario, perception={"mode": "ground_truth"})
+    rec = run_trial(gt, 300).record
+    assert rec["perception"] == "ground_truth"
+    assert rec["success"], rec["failure"]
+    assert rec["landing_error_m"] <= 0.041
+    assert rec["max_joint_speed_ratio"] <= 1.0 and rec["c1_joint_velocity_jump"] < 1e-6
+    z = default_scenario.target.height_m + default_scenario.ball.radius_m
+    np.testing.assert_allclose(landing_from_release(rec, z), rec["landing"]["point_m"], atol=1e-3)
+
+
+@pytest.mark.slow
 def test_same_seed_same_record(default_scenario, trial_ok):
     again = run_trial(default_scenario, SUCCESS_SEED).record
     first = {k: v for k, v in trial_ok.record.items() if k not in WALL_CLOCK}
@@ -79,7 +117,7 @@ def test_same_seed_same_record(default_scenario, trial_ok):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [300, 304])
+@pytest.mark.parametrize("seed", [301, 304])
 def test_other_seeds_end_in_a_classified_state(default_scenario, seed):
     rec = run_trial(default_scenario, seed).record
     assert rec["fsm"], "the FSM must have left IDLE"
