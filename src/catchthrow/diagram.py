@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import RigidTransform
-from pydrake.multibody.tree import SpatialInertia, UnitInertia
+from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Saturation
@@ -34,7 +34,6 @@ from catchthrow.systems.station import Station, add_station, parse_robot
 from catchthrow.throw_planning import throw_speed_ratio_fn
 
 # The WSG 50 and ball as one payload on the flange, for the controller's model.
-GRIPPER_MASS_KG = 1.3
 
 
 @dataclass
@@ -48,27 +47,41 @@ class CatchThrowDiagram:
     camera: Camera | None = None
 
 
-def make_control_plant(scenario: Scenario):
-    """iiwa + a rigid payload (gripper + held ball) for inverse dynamics."""
+def gripper_inertia_at_flange(scenario: Scenario) -> SpatialInertia:
+    """The WSG 50 (body and both fingers, open as while waiting for the
+    ball), as one rigid body about the flange origin, in the flange frame:
+    taken from the station's own gripper model, so the controller's model of
+    the arm carries exactly the payload the simulated arm does before the
+    catch (the ball is not held then)."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(time_step=0.0)
+    iiwa, wsg = parse_robot(plant, scenario.robot.base_height_m, with_gripper=True)
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    half = scenario.gripper.open_width_m / 2
+    plant.SetPositions(context, wsg, [half, half])
+    return plant.CalcSpatialInertia(
+        context, plant.GetFrameByName(models.IIWA_FLANGE_LINK, iiwa), plant.GetBodyIndices(wsg)
+    )
+
+
+def make_control_plant(scenario: Scenario, *, holding_ball: bool = False):
+    """iiwa + the gripper as a rigid payload, for inverse dynamics: the catch
+    controller's model (no ball yet), or with `holding_ball` the ball added
+    at p_GB, for auditing the throw (γ's mass matrix, joint torques)."""
     from pydrake.multibody.plant import MultibodyPlant
 
     plant = MultibodyPlant(time_step=0.0)
     iiwa, _ = parse_robot(plant, scenario.robot.base_height_m, with_gripper=False)
-    payload = plant.AddRigidBody(
-        "payload",
-        iiwa,
-        SpatialInertia(
-            mass=GRIPPER_MASS_KG + scenario.ball.mass_kg,
-            p_PScm_E=np.array([0.0, 0.0, 0.0]),
-            G_SP_E=UnitInertia.SolidBox(0.146, 0.1, 0.054),
-        ),
-    )
-    # Payload centre roughly between the housing and the held ball, in G.
-    X_7G = models.gripper_mount_transform()
+    inertia = gripper_inertia_at_flange(scenario)
+    if holding_ball:
+        p_7B = models.gripper_mount_transform() @ kinematics.P_GB_M  # ball centre in the flange frame
+        ball = SpatialInertia.SolidSphereWithMass(scenario.ball.mass_kg, scenario.ball.radius_m)
+        inertia += ball.Shift(-p_7B)
+    payload = plant.AddRigidBody("payload", iiwa, inertia)
     plant.WeldFrames(
-        plant.GetFrameByName(models.IIWA_FLANGE_LINK, iiwa),
-        payload.body_frame(),
-        X_7G @ RigidTransform([0.0, 0.01, 0.0]),
+        plant.GetFrameByName(models.IIWA_FLANGE_LINK, iiwa), payload.body_frame(), RigidTransform()
     )
     plant.Finalize()
     return plant

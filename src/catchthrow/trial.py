@@ -34,7 +34,7 @@ class TrialResult:
 
 @functools.lru_cache(maxsize=8)
 def _control_plant_for(scenario_yaml: str):
-    plant = make_control_plant(scenario_from_yaml(scenario_yaml))
+    plant = make_control_plant(scenario_from_yaml(scenario_yaml), holding_ball=True)
     return plant, plant.CreateDefaultContext()
 
 
