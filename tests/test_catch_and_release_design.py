@@ -72,6 +72,12 @@ def test_tilted_axis_turns_by_the_tilt_in_the_plane_towards_the_second_vector(a,
         assert np.sign(out @ b_perp) == np.sign(tilt_deg)
 
 
+def test_tilted_axis_without_a_plane_gives_no_tilted_candidate():
+    a = np.array([0.0, 1.0, 0.0])
+    assert tilted_axis(a, 2 * a, np.deg2rad(20)) is None
+    assert tilted_axis(a, 2 * a, 0.0) is a
+
+
 def test_throw_bounds_are_the_sampled_throws_exactly():
     rng = np.random.default_rng(1)
     states = [(rng.normal(size=7) * 0.5, rng.normal(size=7)) for _ in range(3)]
@@ -103,6 +109,11 @@ def test_fixed_release_drops_a_catch_state_no_release_suits_and_serves_the_rest(
     ratios = throw_speed_ratios(fixed.release.q_r_rad, fixed.release.qd_r_radps, near + [far], 0.45, 0.6)
     assert ratios[-1] > target_ratio and np.all(ratios[:-1] <= target_ratio)
     assert fixed.design_states_covered == 4 and fixed.design_states_total == 5
+    # A target below what the release speed itself allows (every throw passes
+    # through q̇_r) drops nothing: the min-max release stands.
+    floor = plan_fixed_release(base, target, near + [far], ratio_target=0.05, **kw)
+    np.testing.assert_allclose(floor.release.q_r_rad, together.release.q_r_rad, atol=1e-9)
+    assert floor.design_states_covered == 0
     # it still lands on the target (eq. 11 from the release state), from high enough
     again = release_state(fixed.release.q_r_rad, fixed.release.qd_r_radps, base, target)
     assert again.landing_error_m < 1e-6

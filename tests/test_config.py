@@ -46,6 +46,10 @@ def test_layering_file_then_name_then_text(tmp_path):
         ("catch: {epsilon_c_m: abc}", "catch.epsilon_c_m"),
         ("target: {reference: base, distance_m: 8.0}", "target.distance_m"),
         ("throw: {planner: magic}", "throw.planner"),
+        ("catch: {ramp_fraction: 0.6}", "catch.ramp_fraction"),
+        ("catch: {approach_tilts_deg: [0, 60]}", "catch.approach_tilts_deg"),
+        ("catch: {approach_tilts_deg: []}", "catch.approach_tilts_deg"),
+        ("catch: {approach_tilts_deg: 10}", "catch.approach_tilts_deg"),
     ],
 )
 def test_bad_values_name_the_key(text, key):

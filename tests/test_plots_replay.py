@@ -395,16 +395,15 @@ def test_replay_renders_in_headless_chromium(source, request, tmp_path):
     --html` wrote from a real simulated trial."""
     from PIL import Image
 
-    if source == "synthetic":
-        replay_html = request.getfixturevalue("replay_html")
-    else:
-        replay_html = request.getfixturevalue("cli_trial_300") / "replay.html"
-
     chromium = _chromium()
     if chromium is None:
         if "CI" in os.environ:
             pytest.fail("chromium not found at /usr/bin/chromium (required under CI)")
         pytest.skip("chromium not installed (install with apt-get install chromium)")
+    if source == "synthetic":
+        replay_html = request.getfixturevalue("replay_html")
+    else:
+        replay_html = request.getfixturevalue("cli_trial_300") / "replay.html"
 
     def screenshot(name: str, budget_ms: int) -> Path:
         shot = tmp_path / f"{name}.png"
@@ -440,7 +439,11 @@ def test_replay_renders_in_headless_chromium(source, request, tmp_path):
     assert orange.sum() > 300, f"no iiwa orange in the screenshot ({orange.sum()} px)"
     # not a single flat colour: the most common colour covers under 90 % of the frame
     assert max(c for c, _ in colours) < 0.9 * a.shape[0] * a.shape[1]
-    # the animation plays: 1.5 s later (virtual time) the arm and ball have moved
-    with Image.open(screenshot("later", 6500)) as later:
-        moved = np.abs(np.asarray(later.convert("RGB"), dtype=int) - a).max(axis=2) > 40
-    assert moved.sum() > 200, f"the replay did not animate ({moved.sum()} px changed)"
+    # the animation plays: later (virtual time) the arm and ball have moved.
+    # The replay loops with the trial's own period (~1.7 s for a real one),
+    # so a single later instant can land close to the same phase: take three.
+    changed = []
+    for budget_ms in (5400, 5800, 6500):
+        with Image.open(screenshot(f"later_{budget_ms}", budget_ms)) as later:
+            changed.append(int((np.abs(np.asarray(later.convert("RGB"), dtype=int) - a).max(axis=2) > 40).sum()))
+    assert max(changed) > 200, f"the replay did not animate ({changed} px changed)"

@@ -346,3 +346,17 @@ def test_eq11_landing_check_finds_a_landing_that_disagrees():
     off = dict(rec, landing={"point_m": list(np.asarray(point) + [0.002, 0, 0])})
     worst, n = eq11_landing_residual_m([rec, off], 0.035)
     assert n == 2 and worst == pytest.approx(0.002, abs=1e-9)
+
+
+def test_palm_tilt_line_counts_caught_and_thrown_per_tilt():
+    from catchthrow.report import palm_tilt_lines
+
+    recs = [
+        {"caught": True, "catch_approach_tilt_deg": 20.0, "release": {"t_r_s": 1.0}},
+        {"caught": True, "catch_approach_tilt_deg": 20.0, "release": None},
+        {"caught": True, "catch_approach_tilt_deg": 0.0, "release": {"t_r_s": 1.0}},
+        {"caught": False, "catch_approach_tilt_deg": None, "release": None},
+    ]
+    (line,) = [x for x in palm_tilt_lines(recs) if x]
+    assert line.endswith("+0°: 1 caught, 1 thrown; +20°: 2 caught, 1 thrown.")
+    assert palm_tilt_lines([{"caught": False}]) == []

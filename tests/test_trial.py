@@ -80,7 +80,8 @@ def test_the_trial_command_on_seed_300_writes_a_successful_record_figures_replay
         assert key in rec, key
     assert rec["seed"] == 300 and rec["scenario"] == "default" and rec["perception"] == "camera"
     assert rec["success"] and rec["landing_error_m"] <= 0.041, rec["failure"]
-    assert "success" in (out / "stdout.txt").read_text()
+    assert (out / "stdout.txt").read_text().startswith("trial seed 300 on default: success")
+    assert rec["catch_approach_tilt_deg"] in load_scenario(scenario_name="default").catch.approach_tilts_deg
     with np.load(out / "trace.npz") as trace:
         for key in TRACE_FIELDS:
             assert key in trace.files, key

@@ -496,8 +496,9 @@ def validate(s: Scenario, *, check_reach: bool = True) -> None:
     _require(0.0 < C.speed_fraction_max <= 1.0, "catch.speed_fraction_max", C.speed_fraction_max, "0 < f ≤ 1")
     _require(2 <= C.intercept_samples <= 500, "catch.intercept_samples", C.intercept_samples, "2 to 500")
     _require(0.0 <= C.ramp_fraction <= 0.5, "catch.ramp_fraction", C.ramp_fraction, "0 to 0.5")
+    tilts = C.approach_tilts_deg
     _require(
-        1 <= len(C.approach_tilts_deg) <= 9 and all(abs(x) <= 45.0 for x in C.approach_tilts_deg),
+        isinstance(tilts, list) and 1 <= len(tilts) <= 9 and all(abs(float(x)) <= 45.0 for x in tilts),
         "catch.approach_tilts_deg", C.approach_tilts_deg, "1 to 9 angles, each within ±45 deg",
     )
     Th = s.throw

@@ -33,8 +33,6 @@ from catchthrow.systems.planner import MotionPlanner
 from catchthrow.systems.station import Station, add_station, parse_robot
 from catchthrow.throw_planning import throw_speed_ratio_fn
 
-# The WSG 50 and ball as one payload on the flange, for the controller's model.
-
 
 @dataclass
 class CatchThrowDiagram:

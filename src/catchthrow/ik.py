@@ -54,7 +54,9 @@ def solve_catch_ik(
     """q with point_position(q) = p_target and gripper +y along approach_axis.
 
     All positions in the robot base frame. Joint limits (less a 3° margin)
-    are enforced by clamping each step. The tolerances (1 mm, 0.6°) are far
+    are enforced by clamping each step. `max_iterations` is an upper bound:
+    a solve whose error stops falling (`STALL_WINDOW`, `STALL_RATIO`) ends
+    early as not converged. The tolerances (1 mm, 0.6°) are far
     inside the catch's ε_c = 50 mm; the damped null-space posture pull leaves
     a steady residual of ~0.2 mm, so a tighter tolerance rejects good
     solutions.

@@ -132,13 +132,16 @@ def catch_motion(t_now, q_now, qd_now, t_i, q_i, qd_i, ramp_fraction: float = 0.
     return CubicHermiteTrajectory(times + tail[0], qs + tail[1], qds + tail[2])
 
 
-def tilted_axis(approach: np.ndarray, toward: np.ndarray, tilt_rad: float) -> np.ndarray:
+def tilted_axis(approach: np.ndarray, toward: np.ndarray, tilt_rad: float) -> np.ndarray | None:
     """`approach` rotated by tilt_rad in the plane it spans with `toward`
-    (positive: towards `toward`)."""
+    (positive: towards `toward`); None when that plane is undefined
+    (`toward` parallel to `approach`) and the tilt is not zero."""
+    if tilt_rad == 0.0:
+        return approach
     n = np.cross(approach, toward)
     norm = np.linalg.norm(n)
-    if norm < 1e-9 or tilt_rad == 0.0:
-        return approach
+    if norm < 1e-9 * max(np.linalg.norm(toward), 1e-12):
+        return None
     n /= norm
     # Rodrigues with n ⟂ approach.
     return np.cos(tilt_rad) * approach + np.sin(tilt_rad) * np.cross(n, approach)
@@ -204,6 +207,8 @@ def plan_catch(
         facing = -v_ball / np.linalg.norm(v_ball)
         for k, tilt_rad in enumerate(tilts_rad):
             approach = tilted_axis(facing, p_world - base_m - shoulder_m, tilt_rad)
+            if approach is None:
+                continue
             ik = solve_catch_ik(p_world - base_m, approach, prev_q[k], q_ready_rad, max_iterations=60)
             if not ik.converged:
                 # One seeded restart near the ready posture.

@@ -293,10 +293,17 @@ def plan_fixed_release(
     seeded perturbations of them. Then, while the worst throw needs more
     than `ratio_target` of rated speed, the catch state it comes from is
     dropped and the problem solved again from the last solution (while at
-    least `min_covered_fraction` of the states remain): one state that no
-    single release suits would otherwise set the release for all the
-    others, and a release that suits most catches is worth more than one
-    that suits none of them well.
+    least `min_covered_fraction` of the states remain); of the solutions
+    met on the way, the one that suits the most design
+    states wins (throw within `ratio_target` of rated speed and within the
+    position limits; on a tie the least trimmed, so when the target is out
+    of reach, e.g. below the release speed every throw passes through, the
+    min-max release stands). One state that no single release suits would otherwise
+    set the release for all the others, and a release that suits most
+    catches is worth more than one that suits none of them well. If the
+    full set is infeasible (a catch state close to a joint stop and moving
+    towards it), the set is grown greedily from the first state feasible on
+    its own.
     """
     base_m, target_m = np.asarray(base_m, float), np.asarray(target_m, float)
     rng = np.random.default_rng(seed)
@@ -348,33 +355,52 @@ def plan_fixed_release(
                 best = x
         return best
 
+    def suited(x) -> np.ndarray:
+        """Which design states the release x suits: the throw within
+        `ratio_target` of rated speed and within the position limits."""
+        q_r, qd_r = x[:7], x[7:14] * VELOCITY_LIMIT_RADPS
+        return np.array(
+            [
+                not throw_trajectory(
+                    CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s
+                ).limit_violations(POSITION_LIMIT_RAD, ratio_target * VELOCITY_LIMIT_RADPS)
+                for q_c, qd_c in catch_states
+            ]
+        )
+
     covered = list(catch_states)
     best = multistart(covered)
     if best is None:
         # Some state admits no throw within the position limits at all (a
         # catch close to a stop, moving towards it): grow the set from the
-        # first (nominal) state instead, keeping each state that leaves the
-        # problem feasible.
-        covered = catch_states[:1]
-        best = multistart(covered)
-        if best is None:
+        # first state that is feasible on its own instead, keeping each
+        # state that leaves the problem feasible.
+        first = next((k for k, state in enumerate(catch_states) if multistart([state]) is not None), None)
+        if first is None:
             return None
-        for state in catch_states[1:]:
+        covered = [catch_states[first]]
+        best = multistart(covered)
+        for state in catch_states[first + 1 :]:
             x = solve(covered + [state], best)
             if x is not None:
                 covered, best = covered + [state], x
+    kept = (int(suited(best).sum()), best, covered)
     while len(covered) - 1 >= min_covered_fraction * len(catch_states):
         ratios = throw_speed_ratios(best[:7], best[7:14] * VELOCITY_LIMIT_RADPS, covered, release_offset_s, final_offset_s)
         if ratios.max() <= ratio_target:
             break
-        trial = covered[: int(np.argmax(ratios))] + covered[int(np.argmax(ratios)) + 1 :]
-        x = solve(trial, best)
+        worst = int(np.argmax(ratios))
+        x = solve(covered[:worst] + covered[worst + 1 :], best)
         if x is None:
             break
-        covered, best = trial, x
+        covered, best = covered[:worst] + covered[worst + 1 :], x
+        n_suited = int(suited(best).sum())
+        if n_suited > kept[0]:
+            kept = (n_suited, best, covered)
+    # The release that suits the most design states (the least trimmed on ties).
+    _, best, covered = kept
     q_r, qd_r = best[:7], best[7:14] * VELOCITY_LIMIT_RADPS
     q_f, qd_f = final_state(q_r, qd_r, tail)
-    all_ratios = throw_speed_ratios(q_r, qd_r, catch_states, release_offset_s, final_offset_s)
     return FixedRelease(
         release=release_state(q_r, qd_r, base_m, target_m),
         q_f_rad=q_f.tolist(),
@@ -382,6 +408,6 @@ def plan_fixed_release(
         release_offset_s=release_offset_s,
         final_offset_s=final_offset_s,
         nominal_throw_speed_ratio=float(throw_speed_ratios(q_r, qd_r, covered, release_offset_s, final_offset_s).max()),
-        design_states_covered=int(np.sum(all_ratios <= ratio_target)),
+        design_states_covered=int(suited(best).sum()),
         design_states_total=len(catch_states),
     )

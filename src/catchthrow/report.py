@@ -322,6 +322,20 @@ def _further(s: dict) -> list[str]:
     return _table(["Metric", "n", "median", "max"], rows)
 
 
+def palm_tilt_lines(records: list[dict]) -> list[str]:
+    """How the caught trials' palms were tilted from facing the ball
+    (`catch.approach_tilts_deg`), and how many of each were thrown on."""
+    caught = [r for r in records if r.get("caught") and r.get("catch_approach_tilt_deg") is not None]
+    if not caught:
+        return []
+    parts = []
+    for tilt in sorted({float(r["catch_approach_tilt_deg"]) for r in caught}):
+        group = [r for r in caught if float(r["catch_approach_tilt_deg"]) == tilt]
+        thrown = sum(1 for r in group if r.get("release") is not None)
+        parts.append(f"{tilt:+.0f}°: {len(group)} caught, {thrown} thrown")
+    return ["", "Palm tilt from facing the oncoming ball, at the catch: " + "; ".join(parts) + "."]
+
+
 def eq11_landing_residual_m(records: list[dict], ball_radius_m: float) -> tuple[float, int]:
     """(max |recorded landing − eq. 11 from the recorded release|, how many) over landed trials."""
     worst, n = 0.0, 0
@@ -680,6 +694,7 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
             f"(ball centre reaching z_target + r): largest difference {residual * 1000:.2e} mm over "
             f"{n_checked} landings.",
         ]
+    lines += palm_tilt_lines(records)
     lines += ["", "## Perception", ""]
     lines += _perception(s)
     lines += ["", "## Table 5: failure classification", ""]
