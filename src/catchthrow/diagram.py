@@ -12,6 +12,8 @@ chain (systems/camera.py, systems/ball_tracker.py) is the predictor; with
 
 from __future__ import annotations
 
+import copy
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,15 +52,21 @@ def gripper_inertia_at_flange(scenario: Scenario) -> SpatialInertia:
     ball), as one rigid body about the flange origin, in the flange frame:
     taken from the station's own gripper model, so the controller's model of
     the arm carries exactly the payload the simulated arm does before the
-    catch (the ball is not held then)."""
+    catch (the ball is not held then). A copy: callers may add to it."""
+    return copy.copy(_gripper_inertia_at_flange(scenario.gripper.open_width_m))
+
+
+@functools.cache
+def _gripper_inertia_at_flange(open_width_m: float) -> SpatialInertia:
+    # Parsed once per process (every trial builds a control plant); about the
+    # flange, the base height does not enter.
     from pydrake.multibody.plant import MultibodyPlant
 
     plant = MultibodyPlant(time_step=0.0)
-    iiwa, wsg = parse_robot(plant, scenario.robot.base_height_m, with_gripper=True)
+    iiwa, wsg = parse_robot(plant, 0.0, with_gripper=True)
     plant.Finalize()
     context = plant.CreateDefaultContext()
-    half = scenario.gripper.open_width_m / 2
-    plant.SetPositions(context, wsg, [half, half])
+    plant.SetPositions(context, wsg, [open_width_m / 2, open_width_m / 2])
     return plant.CalcSpatialInertia(
         context, plant.GetFrameByName(models.IIWA_FLANGE_LINK, iiwa), plant.GetBodyIndices(wsg)
     )

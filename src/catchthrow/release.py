@@ -217,6 +217,11 @@ def throw_trajectory(order_cls, t_c, q_c, qd_c, q_r, qd_r, release_offset_s, fin
     )
 
 
+def _cubic_throw(q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s):
+    """The design's cubic throw from (q_c, q̇_c) at t = 0 through (q_r, q̇_r)."""
+    return throw_trajectory(CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
+
+
 def _throw_bounds_affine(catch_states, release_offset_s, final_offset_s, tau):
     """(G, h) with G x + h ≥ 0 ⇔ every design throw within |q̇_j| ≤ s q̇max_j
     and |q_j| ≤ rated limit at the sample times tau, for
@@ -230,7 +235,7 @@ def _throw_bounds_affine(catch_states, release_offset_s, final_offset_s, tau):
     z, one = np.zeros(7), np.ones(7)
 
     def sampled(q_c, qd_c, q_r, qd_r):
-        tr = throw_trajectory(CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
+        tr = _cubic_throw(q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
         return tr.velocity(tau), tr.position(tau)  # (n_tau, 7) each
 
     v_q, p_q = (a[:, 0] for a in sampled(z, z, one, z))  # d/dq_r,j
@@ -261,9 +266,7 @@ def throw_speed_ratios(q_r, qd_r, catch_states, release_offset_s, final_offset_s
     """Peak |q̇_j| / q̇max_j of the cubic throw from each catch state."""
     return np.array(
         [
-            throw_trajectory(
-                CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s
-            ).peak_speed_ratio(VELOCITY_LIMIT_RADPS)
+            _cubic_throw(q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s).peak_speed_ratio(VELOCITY_LIMIT_RADPS)
             for q_c, qd_c in catch_states
         ]
     )
@@ -355,17 +358,15 @@ def plan_fixed_release(
                 best = x
         return best
 
-    def suited(x) -> np.ndarray:
-        """Which design states the release x suits: the throw within
+    def n_suited(x) -> int:
+        """How many design states the release x suits: the throw within
         `ratio_target` of rated speed and within the position limits."""
         q_r, qd_r = x[:7], x[7:14] * VELOCITY_LIMIT_RADPS
-        return np.array(
-            [
-                not throw_trajectory(
-                    CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s
-                ).limit_violations(POSITION_LIMIT_RAD, ratio_target * VELOCITY_LIMIT_RADPS)
-                for q_c, qd_c in catch_states
-            ]
+        return sum(
+            not _cubic_throw(q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s).limit_violations(
+                POSITION_LIMIT_RAD, ratio_target * VELOCITY_LIMIT_RADPS
+            )
+            for q_c, qd_c in catch_states
         )
 
     covered = list(catch_states)
@@ -375,16 +376,20 @@ def plan_fixed_release(
         # catch close to a stop, moving towards it): grow the set from the
         # first state that is feasible on its own instead, keeping each
         # state that leaves the problem feasible.
-        first = next((k for k, state in enumerate(catch_states) if multistart([state]) is not None), None)
+        first = None
+        for k, state in enumerate(catch_states):
+            best = multistart([state])
+            if best is not None:
+                first = k
+                break
         if first is None:
             return None
         covered = [catch_states[first]]
-        best = multistart(covered)
         for state in catch_states[first + 1 :]:
             x = solve(covered + [state], best)
             if x is not None:
                 covered, best = covered + [state], x
-    kept = (int(suited(best).sum()), best, covered)
+    kept = (n_suited(best), best, covered)
     while len(covered) - 1 >= min_covered_fraction * len(catch_states):
         ratios = throw_speed_ratios(best[:7], best[7:14] * VELOCITY_LIMIT_RADPS, covered, release_offset_s, final_offset_s)
         if ratios.max() <= ratio_target:
@@ -394,11 +399,11 @@ def plan_fixed_release(
         if x is None:
             break
         covered, best = covered[:worst] + covered[worst + 1 :], x
-        n_suited = int(suited(best).sum())
-        if n_suited > kept[0]:
-            kept = (n_suited, best, covered)
+        suits = n_suited(best)
+        if suits > kept[0]:
+            kept = (suits, best, covered)
     # The release that suits the most design states (the least trimmed on ties).
-    _, best, covered = kept
+    suits, best, covered = kept
     q_r, qd_r = best[:7], best[7:14] * VELOCITY_LIMIT_RADPS
     q_f, qd_f = final_state(q_r, qd_r, tail)
     return FixedRelease(
@@ -408,6 +413,6 @@ def plan_fixed_release(
         release_offset_s=release_offset_s,
         final_offset_s=final_offset_s,
         nominal_throw_speed_ratio=float(throw_speed_ratios(q_r, qd_r, covered, release_offset_s, final_offset_s).max()),
-        design_states_covered=int(suited(best).sum()),
+        design_states_covered=suits,
         design_states_total=len(catch_states),
     )

@@ -26,12 +26,6 @@ from pydrake.systems.framework import EventStatus
 from catchthrow import ballistics, kinematics
 from catchthrow.fsm import Mode
 
-
-def _cross(a, b) -> np.ndarray:
-    """a × b for 3-vectors (np.cross costs ~0.15 ms a call, every 1 ms step)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 TRACE_FIELDS = ("t_s", "q_rad", "qd_radps", "ee_p_m", "ee_v_mps", "ball_p_m", "ball_v_mps", "wsg_width_m")
 
 
@@ -112,7 +106,7 @@ class SimulationMonitor:
         R = X_WG.rotation().matrix()
         p_W = X_WG.translation() + R @ p_G
         w = V_WG.rotational()
-        v_W = V_WG.translational() + _cross(w, R @ p_G) + R @ pd_G
+        v_W = V_WG.translational() + kinematics.cross3(w, R @ p_G) + R @ pd_G
         if self._grip_exceeded(t, v_W):
             self._slipped = True  # the ball keeps the state it has: it flies on
             return
@@ -135,7 +129,7 @@ class SimulationMonitor:
         ball = self._h.station.ball_body
         R = X_WG.rotation().matrix()
         r = R @ kinematics.P_GB_M
-        v = V_WG.translational() + _cross(V_WG.rotational(), r)  # = J_v(q_r) q̇_r
+        v = V_WG.translational() + kinematics.cross3(V_WG.rotational(), r)  # = J_v(q_r) q̇_r
         self._plant.SetFreeBodyPose(ctx, ball, RigidTransform(X_WG.rotation(), X_WG.translation() + r))
         self._plant.SetFreeBodySpatialVelocity(ctx, ball, SpatialVelocity(V_WG.rotational(), v))
         self._released = True
@@ -163,7 +157,7 @@ class SimulationMonitor:
         X_WG, V_WG = self._gripper(ctx)
         r = X_WG.rotation().matrix() @ kinematics.P_GB_M
         ee_p = X_WG.translation() + r
-        ee_v = V_WG.translational() + _cross(V_WG.rotational(), r)
+        ee_v = V_WG.translational() + kinematics.cross3(V_WG.rotational(), r)
         ball = st.ball_body
         ball_p = plant.EvalBodyPoseInWorld(ctx, ball).translation()
         ball_v = plant.EvalBodySpatialVelocityInWorld(ctx, ball).translational()

@@ -128,26 +128,29 @@ class MotionPlanner(LeafSystem):
         return fsm
 
     # --- outputs ---------------------------------------------------------
-    def _reference(self, context):
+    def _reference_trajectory(self, context):
+        """The trajectory the arm follows now (the throw, else the catch
+        motion), or None before there is a catch plan (hold the ready posture)."""
         fsm: FsmState = context.get_abstract_state(self._fsm).get_value()
-        t = context.get_time()
         if fsm.throw is not None:
-            traj = fsm.throw.trajectory
-        else:
-            plan = fsm.catch_plan if fsm.catch_plan is not None else self._catch_plan.Eval(context)
-            if not isinstance(plan, CatchPlan):
-                return self._q_ready, np.zeros(7), np.zeros(7)
-            traj = plan.trajectory
-        if t >= traj.end_time_s:
-            return traj.position(traj.end_time_s), np.zeros(7), np.zeros(7)
-        return traj.position(t), traj.velocity(t), traj.acceleration(t)
+            return fsm.throw.trajectory
+        plan = fsm.catch_plan if fsm.catch_plan is not None else self._catch_plan.Eval(context)
+        return plan.trajectory if isinstance(plan, CatchPlan) else None
 
     def _calc_desired(self, context, output):
-        q, qd, _ = self._reference(context)
+        traj, t = self._reference_trajectory(context), context.get_time()
+        if traj is None:
+            q, qd = self._q_ready, np.zeros(7)
+        elif t >= traj.end_time_s:
+            q, qd = traj.position(traj.end_time_s), np.zeros(7)
+        else:
+            q, qd = traj.position(t), traj.velocity(t)
         output.SetFromVector(np.concatenate([q, qd]))
 
     def _calc_desired_acceleration(self, context, output):
-        output.SetFromVector(self._reference(context)[2])
+        traj, t = self._reference_trajectory(context), context.get_time()
+        at_rest = traj is None or t >= traj.end_time_s
+        output.SetFromVector(np.zeros(7) if at_rest else traj.acceleration(t))
 
     def _calc_width(self, context, output):
         output.SetFromVector([self.width_at(context.get_abstract_state(self._fsm).get_value(), context.get_time())])
