@@ -25,11 +25,11 @@ import time
 import numpy as np
 import yaml
 
-from catchthrow import intercept
 from catchthrow.config import load_scenario, with_overrides
-from catchthrow.launcher import draw_launch
-from catchthrow.throw_design import load_design
-from catchthrow.throw_planning import throw_speed_ratio_fn
+from catchthrow.config.launcher import draw_launch
+from catchthrow.planning import catch as catch_planner
+from catchthrow.planning.design import load_design
+from catchthrow.planning.throw import throw_speed_ratio_fn
 
 
 def _override(scenario, key: str, value):
@@ -47,9 +47,9 @@ def count_catches(scenario, seeds, t_plan_s: float) -> collections.Counter:
     for seed in seeds:
         launch = draw_launch(scenario, seed)
         start = time.perf_counter()
-        plan = intercept.plan_catch_for(
+        plan = catch_planner.plan_catch_for(
             c,
-            intercept.BallPrediction(0.0, launch.position_m, launch.velocity_mps),
+            catch_planner.BallPrediction(0.0, launch.position_m, launch.velocity_mps),
             t_now_s=t_plan_s,
             q_now_rad=q_ready,
             qd_now_radps=np.zeros(7),
@@ -59,7 +59,7 @@ def count_catches(scenario, seeds, t_plan_s: float) -> collections.Counter:
             throw_speed_ratio=throw_ratio,
         )
         counts["plan_ms"] += 1e3 * (time.perf_counter() - start)
-        if isinstance(plan, intercept.CatchPlan):
+        if isinstance(plan, catch_planner.CatchPlan):
             counts["caught"] += 1
             if throw_ratio is not None and throw_ratio(plan.q_intercept_rad, plan.qd_intercept_radps) <= 1.0:
                 counts["throwable"] += 1

@@ -17,9 +17,9 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
-from catchthrow import perception
 from catchthrow.config import load_scenario, with_overrides
-from catchthrow.launcher import nominal_launch
+from catchthrow.config.launcher import nominal_launch
+from catchthrow.perception.ball_estimation import ball_estimation as perception
 from catchthrow.systems.camera import add_camera
 from catchthrow.systems.station import add_station
 

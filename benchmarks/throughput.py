@@ -12,9 +12,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from catchthrow import stats
 from catchthrow.config import load_scenario, with_overrides
-from catchthrow.experiment import load_records, run_experiment
+from catchthrow.reporting import stats
+from catchthrow.runner.experiment import load_records, run_experiment
 
 
 def _simulated_s(record) -> float | None:

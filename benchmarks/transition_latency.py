@@ -12,9 +12,9 @@ import time
 import numpy as np
 
 from catchthrow.config import load_scenario
-from catchthrow.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
-from catchthrow.throw_design import load_design
-from catchthrow.throw_planning import ThrowPlan, plan_sequential_throw, plan_uct_throw
+from catchthrow.planning.design import load_design
+from catchthrow.planning.throw import ThrowPlan, plan_sequential_throw, plan_uct_throw
+from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
 
 
 def main():

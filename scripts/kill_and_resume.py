@@ -20,7 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from catchthrow.experiment import load_records, strip_wall_clock
+from catchthrow.runner.experiment import load_records, strip_wall_clock
 
 
 def main():

@@ -5,17 +5,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from catchthrow import kinematics
-from catchthrow.hermite import CubicHermiteTrajectory
-from catchthrow.intercept import FOLLOW_THROUGH_S, catch_motion, tilted_axis
-from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
-from catchthrow.release import (
+from catchthrow.planning.catch import FOLLOW_THROUGH_S, catch_motion, tilted_axis
+from catchthrow.planning.hermite import CubicHermiteTrajectory
+from catchthrow.planning.release import (
     _throw_bounds_affine,
     plan_fixed_release,
     release_state,
     throw_speed_ratios,
     throw_trajectory,
 )
+from catchthrow.robot import kinematics
+from catchthrow.robot.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 joint_vec = arrays(np.float64, 7, elements=st.floats(-1.5, 1.5))
 

@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from catchthrow import experiment
 from catchthrow.config import dump_scenario, load_scenario, with_overrides
-from catchthrow.experiment import (
+from catchthrow.runner import experiment
+from catchthrow.runner.experiment import (
     ExperimentError,
     load_records,
     read_records,
@@ -278,7 +278,7 @@ def _runner_code(out_dir: Path, n: int) -> str:
         import sys
         sys.path.insert(0, {str(TESTS_DIR)!r})
         from catchthrow.config import load_scenario
-        from catchthrow.experiment import ExperimentInterrupted, run_experiment
+        from catchthrow.runner.experiment import ExperimentInterrupted, run_experiment
         from test_experiment import slow_fake_trial
         if __name__ == "__main__":
             try:

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from catchthrow.hermite import CubicHermiteTrajectory, QuinticHermiteTrajectory, hermite_basis
-from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.planning.hermite import CubicHermiteTrajectory, QuinticHermiteTrajectory, hermite_basis
+from catchthrow.robot.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 finite = st.floats(-3.0, 3.0, allow_nan=False)
 
@@ -98,9 +98,9 @@ def test_limit_check_reports_joint_segment_and_excess():
     st.sampled_from(["cubic", "quintic"]),
 )
 def test_sequential_stop_is_within_rated_acceleration(q_c, speed_fraction, rest_s, order):
-    from catchthrow.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
-    from catchthrow.release import FixedRelease, ReleaseState
-    from catchthrow.throw_planning import sequential_trajectory
+    from catchthrow.planning.release import FixedRelease, ReleaseState
+    from catchthrow.planning.throw import sequential_trajectory
+    from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
 
     q_c = np.asarray(q_c)
     qd_c = np.asarray(speed_fraction) * VELOCITY_LIMIT_RADPS

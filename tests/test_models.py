@@ -1,4 +1,4 @@
-"""The offline Drake models in catchthrow/models agree with catchthrow.kinematics.
+"""The offline Drake models in catchthrow/models agree with catchthrow.robot.kinematics.
 
 * all three models parse from `package://catchthrow_models/...` without
   anything remote (primitive geometry only);
@@ -25,7 +25,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
-from catchthrow import kinematics, models
+from catchthrow.robot import kinematics, models
 
 N_CONFIGS = 1200
 TOL = 1e-9

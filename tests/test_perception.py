@@ -8,9 +8,10 @@ from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from catchthrow import ballistics, perception
 from catchthrow.config import load_scenario
-from catchthrow.fsm import FsmState, Mode
+from catchthrow.perception import ball_estimation as perception
+from catchthrow.planning import ballistics
+from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.systems.ball_tracker import CameraBallTracker
 from catchthrow.systems.camera import add_camera
 from catchthrow.systems.station import add_station

@@ -1,4 +1,4 @@
-"""Per-trial figures (catchthrow.plots) and the Meshcat HTML replay (catchthrow.replay).
+"""Per-trial figures (catchthrow.reporting.plots) and the Meshcat HTML replay (catchthrow.reporting.replay).
 
 A synthetic but kinematically consistent trial is built here (no simulation):
 a smooth iiwa joint motion, the ball point p_GB and its velocity from the MDH
@@ -27,7 +27,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from catchthrow import kinematics, plots
+from catchthrow.reporting import plots
+from catchthrow.robot import kinematics
 
 G = np.array([0.0, 0.0, -9.81])
 BALL_R = 0.035
@@ -329,7 +330,7 @@ def test_figures_no_trace(tmp_path):
 @pytest.fixture(scope="module")
 def replay_html(trial, tmp_path_factory):
     from catchthrow.config import load_scenario
-    from catchthrow.replay import write_replay_html
+    from catchthrow.reporting.replay import write_replay_html
 
     _, trace = trial
     out = tmp_path_factory.mktemp("replay") / "replay.html"
@@ -375,7 +376,7 @@ def test_replay_html_contains_recording(replay_html, trial):
 
 def test_replay_rejects_empty_trace(tmp_path):
     from catchthrow.config import load_scenario
-    from catchthrow.replay import write_replay_html
+    from catchthrow.reporting.replay import write_replay_html
 
     with pytest.raises(ValueError, match="t_s"):
         write_replay_html(load_scenario(scenario_name="default"), {}, tmp_path / "x.html")

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import yaml
 
-from catchthrow import stats
-from catchthrow.experiment import load_records
-from catchthrow.report import compare, representative_record, summarize, write_report
+from catchthrow.reporting import stats
+from catchthrow.reporting.report import compare, representative_record, summarize, write_report
+from catchthrow.runner.experiment import load_records
 
 TARGET = [1.3, 0.0, 0.0]
 TOL = 0.041
@@ -287,7 +287,7 @@ def test_report_of_an_empty_or_missing_run(tmp_path):
 @pytest.mark.slow
 def test_report_draws_the_representative_trial_from_a_real_run(tmp_path):
     from catchthrow.config import load_scenario
-    from catchthrow.experiment import run_experiment
+    from catchthrow.runner.experiment import run_experiment
 
     scenario = load_scenario(scenario_name="default")
     run_experiment(scenario, trials=3, base_seed=300, workers=0, out_dir=tmp_path, progress=False)
@@ -311,7 +311,7 @@ def test_report_draws_the_representative_trial_from_a_real_run(tmp_path):
 @pytest.mark.slow
 def test_side_by_side_of_real_runs_draws_both_planners_and_the_sweep(tmp_path):
     from catchthrow.config import load_scenario, with_overrides
-    from catchthrow.experiment import run_experiment
+    from catchthrow.runner.experiment import run_experiment
 
     base = with_overrides(load_scenario(scenario_name="default"), perception={"mode": "ground_truth"})
     runs = {
@@ -336,8 +336,8 @@ def test_side_by_side_of_real_runs_draws_both_planners_and_the_sweep(tmp_path):
 
 
 def test_eq11_landing_check_finds_a_landing_that_disagrees():
-    from catchthrow import ballistics
-    from catchthrow.report import eq11_landing_residual_m
+    from catchthrow.planning import ballistics
+    from catchthrow.reporting.report import eq11_landing_residual_m
 
     p_r, v0 = [0.3, 0.7, 0.7], [0.8, -0.9, 1.6]
     point, _ = ballistics.landing(p_r, v0, 0.035)
@@ -349,7 +349,7 @@ def test_eq11_landing_check_finds_a_landing_that_disagrees():
 
 
 def test_palm_tilt_line_counts_caught_and_thrown_per_tilt():
-    from catchthrow.report import palm_tilt_lines
+    from catchthrow.reporting.report import palm_tilt_lines
 
     recs = [
         {"caught": True, "catch_approach_tilt_deg": 20.0, "release": {"t_r_s": 1.0}},

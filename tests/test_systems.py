@@ -4,18 +4,18 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from catchthrow import kinematics
 from catchthrow.config import load_scenario
-from catchthrow.fsm import Mode
-from catchthrow.intercept import BallPrediction, CatchPlan, NoCatch, plan_catch_for, reachable_times
-from catchthrow.launcher import nominal_launch
-from catchthrow.limits import VELOCITY_LIMIT_RADPS
+from catchthrow.config.launcher import nominal_launch
+from catchthrow.planning.catch import BallPrediction, CatchPlan, NoCatch, plan_catch_for, reachable_times
+from catchthrow.planning.design import load_design
+from catchthrow.planning.fsm import Mode
+from catchthrow.planning.throw import throw_speed_ratio_fn
+from catchthrow.robot import kinematics
+from catchthrow.robot.limits import VELOCITY_LIMIT_RADPS
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import FINGER_FORCE_LIMIT_N, GripperController
 from catchthrow.systems.planner import MotionPlanner
-from catchthrow.throw_design import load_design
-from catchthrow.throw_planning import throw_speed_ratio_fn
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +90,7 @@ def _fix(planner, ctx, *, prediction, plan, q, qd, ball_p):
 
 
 def _a_plan(q, qd, t_i=0.6):
-    from catchthrow.hermite import CubicHermiteTrajectory
+    from catchthrow.planning.hermite import CubicHermiteTrajectory
 
     traj = CubicHermiteTrajectory([0.0, t_i, t_i + 0.2], [q, q, q], [np.zeros(7)] * 3)
     return CatchPlan(0.0, t_i, q, qd, kinematics.point_position(q), traj, 0.1)

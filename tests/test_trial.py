@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from catchthrow import kinematics
 from catchthrow.config import load_scenario, with_overrides
-from catchthrow.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
-from catchthrow.trial import classify_outcome, landing_from_release, run_trial
+from catchthrow.robot import kinematics
+from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.sim.trial import classify_outcome, landing_from_release, run_trial
 
 SPEC_FIELDS = [
     "seed", "scenario", "planner", "mode", "perception", "launch", "fsm", "caught", "t_c_s", "q_c", "qd_c",

@@ -63,7 +63,7 @@ def _seed(value: str) -> int:
 def cmd_feasibility(args) -> int:
     import numpy as np
 
-    from catchthrow.release import min_speed_release
+    from catchthrow.planning.release import min_speed_release
 
     scenario = _scenario(args)
     target = scenario.target_position_m()
@@ -92,7 +92,7 @@ def cmd_feasibility(args) -> int:
 
 
 def cmd_trial(args) -> int:
-    from catchthrow.trial_output import write_trial
+    from catchthrow.runner.trial_output import write_trial
 
     scenario = _scenario(
         args, throw={"planner": args.planner, "order": args.order, "sequential_rest_s": args.rest_s}
@@ -111,7 +111,7 @@ def cmd_trial(args) -> int:
 
 
 def cmd_experiment(args) -> int:
-    from catchthrow.experiment import ExperimentError, run_experiment
+    from catchthrow.runner.experiment import ExperimentError, run_experiment
 
     scenario = _scenario(
         args, throw={"planner": args.planner, "order": args.order, "sequential_rest_s": args.rest_s}
@@ -131,7 +131,7 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from catchthrow.report import write_report
+    from catchthrow.reporting.report import write_report
 
     run = Path(args.run_dir)
     if not (run / "trials.jsonl").is_file():

@@ -12,7 +12,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from catchthrow.intercept import BallPrediction
+from catchthrow.planning.prediction import BallPrediction
 
 
 class _Samples(tuple):

@@ -5,7 +5,7 @@ Every 1 ms step it checks the clock; at each frame time (every 1/frame_rate
 s, from t = 0) while the FSM is IDLE or PRE_GRASP it reads the coloured
 point cloud (which makes the camera render that frame), segments the ball,
 adds the scenario's depth noise along each point's ray, and fits the centre
-(perception.py). The measurement is stamped with the frame's exposure time
+(perception/ball_estimation.py). The measurement is stamped with the frame's exposure time
 and reaches the estimator `processing_delay_s` later. The prediction
 (least-squares ballistic state, gravity known) is published once
 `min_detections` measurements have arrived and its predicted position 0.3 s
@@ -26,10 +26,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.framework import LeafSystem
 
-from catchthrow import perception
 from catchthrow.config import Perception
-from catchthrow.fsm import FsmState, Mode
-from catchthrow.intercept import BallPrediction
+from catchthrow.perception import ball_estimation as perception
+from catchthrow.planning.fsm import FsmState, Mode
+from catchthrow.planning.prediction import BallPrediction
 
 # A prediction must be this certain this far ahead before the arm acts on it.
 USABLE_HORIZON_S = 0.3

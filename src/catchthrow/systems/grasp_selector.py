@@ -17,7 +17,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from catchthrow.config import Catch
-from catchthrow.intercept import CatchPlan, NoCatch, plan_catch_for
+from catchthrow.planning.catch import CatchPlan, NoCatch, plan_catch_for
 
 REPLAN_SHIFT_M = 0.005
 

@@ -19,11 +19,11 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from catchthrow import kinematics
 from catchthrow.config import Scenario
-from catchthrow.fsm import FsmState, Mode
-from catchthrow.intercept import CatchPlan, NoCatch
-from catchthrow.throw_planning import ThrowRejected, plan_throw
+from catchthrow.planning.catch import CatchPlan, NoCatch
+from catchthrow.planning.fsm import FsmState, Mode
+from catchthrow.planning.throw import ThrowRejected, plan_throw
+from catchthrow.robot import kinematics
 
 # A ball that has not been caught this long after the planned intercept is gone.
 MISS_GRACE_S = 0.08

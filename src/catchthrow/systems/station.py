@@ -28,8 +28,8 @@ from pydrake.multibody.plant import (
 )
 from pydrake.multibody.tree import ModelInstanceIndex
 
-from catchthrow import models
 from catchthrow.config import Scenario
+from catchthrow.robot import models
 
 
 @dataclass

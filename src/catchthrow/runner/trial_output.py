@@ -26,7 +26,7 @@ def _atomic_write_bytes(path: Path, data: bytes) -> None:
 
 
 def write_trial(scenario: Scenario, seed: int, out: Path, *, html: bool = False, graphviz: str | None = None) -> dict:
-    from catchthrow.trial import run_trial
+    from catchthrow.sim.trial import run_trial
 
     out.mkdir(parents=True, exist_ok=True)
     result = run_trial(scenario, seed)
@@ -36,18 +36,18 @@ def write_trial(scenario: Scenario, seed: int, out: Path, *, html: bool = False,
     os.replace(tmp_npz, out / "trace.npz")
     _atomic_write_bytes(out / "record.json", (json.dumps(result.record, indent=2) + "\n").encode())
     try:
-        from catchthrow.plots import trial_figures
+        from catchthrow.reporting.plots import trial_figures
     except ImportError:  # plots not installed in a minimal build
         trial_figures = None
     if trial_figures is not None:
         trial_figures(result.record, result.trace, out)
     if html:
-        from catchthrow.replay import write_replay_html
+        from catchthrow.reporting.replay import write_replay_html
 
         write_replay_html(scenario, result.trace, out / "replay.html")
     if graphviz:
-        from catchthrow.diagram import build_diagram
-        from catchthrow.throw_design import load_design
+        from catchthrow.planning.design import load_design
+        from catchthrow.sim.diagram import build_diagram
 
         handles = build_diagram(scenario, load_design(scenario), seed)
         _atomic_write_bytes(Path(graphviz), handles.diagram.GetGraphvizString().encode())

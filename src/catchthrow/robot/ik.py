@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from catchthrow import kinematics
-from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.robot import kinematics
+from catchthrow.robot.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 IK_MARGIN_RAD = np.deg2rad(3.0)
 # A solve whose normalised error has not fallen below STALL_RATIO of its value

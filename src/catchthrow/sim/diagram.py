@@ -23,9 +23,10 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Saturation
 
-from catchthrow import kinematics, models
 from catchthrow.config import Scenario
-from catchthrow.limits import TORQUE_LIMIT_NM
+from catchthrow.planning.throw import throw_speed_ratio_fn
+from catchthrow.robot import kinematics, models
+from catchthrow.robot.limits import TORQUE_LIMIT_NM
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
 from catchthrow.systems.ball_tracker import CameraBallTracker
 from catchthrow.systems.camera import Camera, add_camera
@@ -33,7 +34,6 @@ from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import GripperController
 from catchthrow.systems.planner import MotionPlanner
 from catchthrow.systems.station import Station, add_station, parse_robot
-from catchthrow.throw_planning import throw_speed_ratio_fn
 
 
 @dataclass

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import importlib.util
 import json
 import os
 from dataclasses import dataclass
@@ -16,11 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from catchthrow import intercept
 from catchthrow.config import Scenario, dump_scenario
-from catchthrow.launcher import draw_launch, nominal_launch
-from catchthrow.release import FixedRelease, plan_fixed_release
-from catchthrow.throw_planning import throw_speed_ratio_fn
+from catchthrow.config.launcher import draw_launch, nominal_launch
+from catchthrow.planning import catch as catch_planner
+from catchthrow.planning.prediction import BallPrediction
+from catchthrow.planning.release import FixedRelease, plan_fixed_release
+from catchthrow.planning.throw import throw_speed_ratio_fn
 
 DESIGN_VERSION = 5
 DESIGN_SAMPLES = 24  # design launches besides the nominal one
@@ -38,17 +40,19 @@ class ThrowDesign:
 
 # The modules whose code decides the design: any edit to them invalidates the cache.
 _DESIGN_MODULES = (
-    "ballistics", "hermite", "ik", "intercept", "kinematics", "launcher", "limits",
-    "release", "throw_design", "throw_planning",
+    "catchthrow.physics", "catchthrow.config.launcher",
+    "catchthrow.robot.ik", "catchthrow.robot.kinematics", "catchthrow.robot.limits",
+    "catchthrow.planning.ballistics", "catchthrow.planning.catch", "catchthrow.planning.design",
+    "catchthrow.planning.hermite", "catchthrow.planning.prediction", "catchthrow.planning.release",
+    "catchthrow.planning.throw",
 )
 
 
 @functools.cache
 def _code_fingerprint() -> str:
-    here = Path(__file__).parent
     h = hashlib.sha256()
     for name in _DESIGN_MODULES:
-        h.update((here / f"{name}.py").read_bytes())
+        h.update(Path(importlib.util.find_spec(name).origin).read_bytes())
     return h.hexdigest()[:16]
 
 
@@ -74,8 +78,8 @@ def cache_dir() -> Path:
     return Path(root)
 
 
-def _prediction_from_launch(launch) -> intercept.BallPrediction:
-    return intercept.BallPrediction(0.0, launch.position_m, launch.velocity_mps)
+def _prediction_from_launch(launch) -> BallPrediction:
+    return BallPrediction(0.0, launch.position_m, launch.velocity_mps)
 
 
 def _design_catch_states(scenario, q_ready, launches, throw_speed_ratio) -> list:
@@ -84,7 +88,7 @@ def _design_catch_states(scenario, q_ready, launches, throw_speed_ratio) -> list
     rng = np.random.default_rng([scenario.catch.selector_seed, 0])
     states = []
     for launch in launches:
-        plan = intercept.plan_catch_for(
+        plan = catch_planner.plan_catch_for(
             scenario.catch,
             _prediction_from_launch(launch),
             t_now_s=scenario.perception.delay_s,
@@ -95,7 +99,7 @@ def _design_catch_states(scenario, q_ready, launches, throw_speed_ratio) -> list
             q_ready_rad=q_ready,
             throw_speed_ratio=throw_speed_ratio,
         )
-        if isinstance(plan, intercept.CatchPlan):
+        if isinstance(plan, catch_planner.CatchPlan):
             states.append((plan.q_intercept_rad, plan.qd_intercept_radps))
     return states or [(q_ready, np.zeros(7))]
 
@@ -105,7 +109,7 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
     make; then again for the catches the throw-aware selector makes with the
     first design (the catches the trials will actually see)."""
     base = scenario.base_position_m()
-    q_ready = intercept.ready_posture(
+    q_ready = catch_planner.ready_posture(
         _prediction_from_launch(nominal_launch(scenario)), base, scenario.catch.ready_shoulder_distance_m
     )
     launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(DESIGN_SAMPLES)]

@@ -1,7 +1,7 @@
 """Typed scenario configuration, loaded from YAML, validated before use.
 
 The dataclass defaults ARE the `default` scenario. Named scenarios shipped in
-`catchthrow/scenarios/scenarios.yaml` override them; a user's
+`catchthrow/config/scenarios.yaml` override them; a user's
 `--scenario_file` / `--scenario_name` / `--scenario_text` layer on top (file →
 named scenario → inline text), as in Drake's hardware_sim and MIT
 manipulation's `LoadScenario`.
@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from catchthrow.physics import STANDARD_GRAVITY_MPS2
 
 
 class ScenarioError(ValueError):
@@ -139,7 +141,7 @@ class Catch:
             cubic Hermite segment (speed peaks at 1.5x the mean); a in
             (0, 0.5] is a trapezoidal velocity profile with ramps of a·T at
             each end (peak 1/(1 - a) of the mean, see
-            `intercept.catch_motion`).
+            `planning.catch.catch_motion`).
         approach_tilts_deg: palm tilts (deg) from facing the oncoming ball
             squarely that the selector tries at each intercept, in the plane
             of the approach axis and the shoulder-to-ball line (positive
@@ -303,7 +305,7 @@ SCENARIOS_FILE = "scenarios.yaml"
 
 
 def _shipped_scenarios_text() -> str:
-    return resources.files("catchthrow.scenarios").joinpath(SCENARIOS_FILE).read_text()
+    return resources.files("catchthrow.config").joinpath(SCENARIOS_FILE).read_text()
 
 
 def shipped_scenario_names() -> list[str]:
@@ -451,7 +453,7 @@ _MAX_RELEASE_REACH_M = 1.2
 
 def max_throw_range_m(release_height_above_target_m: float) -> float:
     """Horizontal reach (from the base) no release state can exceed."""
-    v, g = _MAX_BALL_SPEED_MPS, 9.81
+    v, g = _MAX_BALL_SPEED_MPS, STANDARD_GRAVITY_MPS2
     h = max(release_height_above_target_m, 0.0)
     return _MAX_RELEASE_REACH_M + v / g * math.sqrt(v * v + 2 * g * h)
 

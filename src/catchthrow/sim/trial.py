@@ -16,14 +16,15 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
-from catchthrow import ballistics, kinematics
 from catchthrow.config import Scenario, dump_scenario, scenario_from_yaml
-from catchthrow.diagram import build_diagram, make_control_plant
-from catchthrow.fsm import Mode
-from catchthrow.launcher import draw_launch
-from catchthrow.limits import TORQUE_LIMIT_NM, VELOCITY_LIMIT_RADPS
-from catchthrow.systems.monitor import SimulationMonitor
-from catchthrow.throw_design import load_design
+from catchthrow.config.launcher import draw_launch
+from catchthrow.planning import ballistics
+from catchthrow.planning.design import load_design
+from catchthrow.planning.fsm import Mode
+from catchthrow.robot import kinematics
+from catchthrow.robot.limits import TORQUE_LIMIT_NM, VELOCITY_LIMIT_RADPS
+from catchthrow.sim.diagram import build_diagram, make_control_plant
+from catchthrow.sim.monitor import SimulationMonitor
 
 
 @dataclass

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from catchthrow import ballistics
-from catchthrow.hermite import CubicHermiteTrajectory
-from catchthrow.ik import min_norm_joint_velocity, solve_catch_ik
-from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.planning.hermite import CubicHermiteTrajectory
+from catchthrow.planning.prediction import BallPrediction
+from catchthrow.robot.ik import min_norm_joint_velocity, solve_catch_ik
+from catchthrow.robot.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 # Seed for the ready-posture IK: elbow up, hand out towards the launcher side.
 _READY_SEED_RAD = np.array([1.0, 0.5, 0.2, -1.3, 0.9, -1.5, 0.0])
@@ -36,22 +36,6 @@ THROW_RATIO_TARGET = 0.97
 THROW_INFEASIBLE_PENALTY = 10.0
 # Among otherwise equal intercepts, the palm facing the ball squarely wins.
 TILT_PENALTY_PER_RAD = 0.1
-
-
-@dataclass(frozen=True)
-class BallPrediction:
-    """A ballistic ball path: state (p0, v0) at time t0 (world frame)."""
-
-    t0_s: float
-    p0_m: np.ndarray
-    v0_mps: np.ndarray
-    covariance: np.ndarray | None = None  # 6×6 over (p0, v0); None: exact (ground truth)
-
-    def position(self, t_s):
-        return ballistics.position_at(self.p0_m, self.v0_mps, np.asarray(t_s) - self.t0_s)
-
-    def velocity(self, t_s):
-        return ballistics.velocity_at(self.v0_mps, np.asarray(t_s) - self.t0_s)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from catchthrow.ballistics import GRAVITY_MPS2
+from catchthrow.physics import GRAVITY_MPS2
 
 BALL_HUE_DEG = (50.0, 95.0)
 BALL_MIN_SATURATION = 0.45

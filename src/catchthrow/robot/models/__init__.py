@@ -9,7 +9,7 @@ models by ``package://`` URL::
     (iiwa,) = parser.AddModelsFromUrl(IIWA14_URL)
 
 * ``iiwa14.urdf``: KUKA LBR iiwa 14 R820 generated from the MDH table in
-  `catchthrow.kinematics` (link frame ``iiwa_link_i`` is MDH frame i), with
+  `catchthrow.robot.kinematics` (link frame ``iiwa_link_i`` is MDH frame i), with
   Drake's published inertial parameters re-expressed in those frames.
 * ``wsg50.sdf``: Schunk WSG 50; the ``wsg_body`` frame is the gripper frame G
   (weld it to ``iiwa_link_7`` with `gripper_mount_transform()`).
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from catchthrow import kinematics
+from catchthrow.robot import kinematics
 
 MODELS_DIR = Path(__file__).resolve().parent
 PACKAGE_NAME = "catchthrow_models"

@@ -314,7 +314,7 @@ def _trial_fn() -> Callable:
     if fn is None:
         # Imported here, inside the worker: the simulation stack stays out of
         # the parent, and tests can run without it.
-        from catchthrow.trial import run_trial
+        from catchthrow.sim.trial import run_trial
 
         fn = _WORKER["trial_fn"] = run_trial
     return fn
@@ -339,7 +339,7 @@ def sim_error_record(scenario: Scenario, seed: int, message: str, wall_time_s: f
     """The record of a trial that raised or whose worker died (SPEC §5 fields, nulls)."""
     launch = None
     with contextlib.suppress(Exception):
-        from catchthrow.launcher import draw_launch
+        from catchthrow.config.launcher import draw_launch
 
         launch = draw_launch(scenario, seed).to_dict()
     return {
@@ -581,7 +581,7 @@ def run_experiment(
             and, with save_traces, trials/seed_NNNNNN/trace.npz.
         trial_fn: `fn(scenario, seed)` returning an object with `.record`
             (and optionally `.trace`) or a record dict; default
-            `catchthrow.trial.run_trial`. Must be picklable (module level).
+            `catchthrow.sim.trial.run_trial`. Must be picklable (module level).
         progress: show a rich progress bar on stderr.
         save_traces: write each trial's trace next to the results.
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-GRAVITY_MPS2 = np.array([0.0, 0.0, -9.81])
+from catchthrow.physics import GRAVITY_MPS2  # one gravity for every layer
 
 
 def position_at(p0_m, v0_mps, tau_s, gravity_mps2=GRAVITY_MPS2):

@@ -23,8 +23,9 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.framework import EventStatus
 
-from catchthrow import ballistics, kinematics
-from catchthrow.fsm import Mode
+from catchthrow.planning import ballistics
+from catchthrow.planning.fsm import Mode
+from catchthrow.robot import kinematics
 
 TRACE_FIELDS = ("t_s", "q_rad", "qd_radps", "ee_p_m", "ee_v_mps", "ball_p_m", "ball_v_mps", "wsg_width_m")
 

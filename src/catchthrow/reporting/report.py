@@ -25,9 +25,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from catchthrow import ballistics, stats
-from catchthrow.experiment import SCENARIO_FILE, TRIALS_FILE, _diff_keys, load_records
-from catchthrow.plots import figure5_ee_velocity
+from catchthrow.planning import ballistics
+from catchthrow.reporting import stats
+from catchthrow.reporting.plots import figure5_ee_velocity
+from catchthrow.runner.experiment import SCENARIO_FILE, TRIALS_FILE, _diff_keys, load_records
 
 REPORT_FILE = "report.md"
 SCATTER_FILE = "landing_scatter.png"
@@ -649,8 +650,8 @@ def _outcome(record: dict) -> str:
 def _draw_representative(run_dir: Path, record: dict) -> bool:
     """Figures 4–8 and the Meshcat replay of one recorded trial, from its trace."""
     from catchthrow.config import load_scenario
-    from catchthrow.plots import trial_figures
-    from catchthrow.replay import write_replay_html
+    from catchthrow.reporting.plots import trial_figures
+    from catchthrow.reporting.replay import write_replay_html
 
     trace = _load_trace(run_dir, record)
     if trace is None:

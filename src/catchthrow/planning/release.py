@@ -18,9 +18,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from catchthrow import ballistics, kinematics
-from catchthrow.hermite import CubicHermiteTrajectory
-from catchthrow.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.planning import ballistics
+from catchthrow.planning.hermite import CubicHermiteTrajectory
+from catchthrow.robot import kinematics
+from catchthrow.robot.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 # Joint-position margin kept from the hard stops by any planned release state.
 POSITION_MARGIN_RAD = np.deg2rad(5.0)

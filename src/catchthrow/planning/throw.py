@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from catchthrow.hermite import TRAJECTORY_ORDERS, LimitViolation
-from catchthrow.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
-from catchthrow.release import FixedRelease, final_state, throw_trajectory
+from catchthrow.planning.hermite import TRAJECTORY_ORDERS, LimitViolation
+from catchthrow.planning.release import FixedRelease, final_state, throw_trajectory
+from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 
 @dataclass(frozen=True)

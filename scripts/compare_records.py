@@ -1,0 +1,146 @@
+"""Same records before and after a change meant to keep behaviour.
+
+Runs a fixed set of seeded trials through the CLI (which is stable across
+refactors), or compares two such sets field for field, apart from wall-clock
+fields and fields added on purpose.
+
+    # before the change (e.g. in a clone at the old commit):
+    python scripts/compare_records.py record --out /tmp/records_before
+    # after it:
+    python scripts/compare_records.py record --out /tmp/records_after
+    python scripts/compare_records.py compare /tmp/records_before /tmp/records_after
+
+The default set: `default` scenario, uct seeds 300-309 and sequential seeds
+300-304, each with ground-truth and camera perception (30 trials).
+Exit code 0 when every record matches, 1 otherwise (each difference printed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+# Fields that measure the computer, not the simulation.
+WALL_CLOCK_FIELDS = ("transition_latency_s", "wall_time_s", "perception_frame_wall_ms_p50")
+# Fields added on purpose by a change (not present before it).
+ADDED_FIELDS = ("schema_version",)
+
+# (run name, planner, perception, first seed, trials)
+DEFAULT_SET = (
+    ("uct_ground_truth", "uct", "ground_truth", 300, 10),
+    ("uct_camera", "uct", "camera", 300, 10),
+    ("sequential_ground_truth", "sequential", "ground_truth", 300, 5),
+    ("sequential_camera", "sequential", "camera", 300, 5),
+)
+
+
+def _catchthrow() -> str:
+    exe = Path(sys.executable).with_name("catchthrow")
+    return str(exe) if exe.exists() else "catchthrow"
+
+
+def record(out: Path, scenario_name: str, workers: int | None) -> int:
+    out.mkdir(parents=True, exist_ok=True)
+    for name, planner, perception, seed, trials in DEFAULT_SET:
+        cmd = [
+            _catchthrow(), "experiment", "--scenario_name", scenario_name, "--planner", planner,
+            "--scenario_text", f"perception: {{mode: {perception}}}",
+            "--trials", str(trials), "--seed", str(seed), "--out", str(out / name),
+        ]
+        if workers is not None:
+            cmd += ["--workers", str(workers)]
+        print(" ".join(cmd), flush=True)
+        rc = subprocess.call(cmd)
+        if rc != 0:
+            return rc
+    return 0
+
+
+def _records(run_dir: Path) -> dict[int, dict]:
+    out: dict[int, dict] = {}
+    for line in (run_dir / "trials.jsonl").read_text().splitlines():
+        if line.strip():
+            rec = json.loads(line)
+            out[rec["seed"]] = rec
+    return out
+
+
+def _diff(a, b, path: str, out: list[str], rel_tol: float) -> None:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            if k in WALL_CLOCK_FIELDS or k in ADDED_FIELDS:
+                continue
+            if k not in a or k not in b:
+                out.append(f"{path}.{k}: only in {'after' if k in b else 'before'}")
+                continue
+            _diff(a[k], b[k], f"{path}.{k}", out, rel_tol)
+        return
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            out.append(f"{path}: length {len(a)} != {len(b)}")
+            return
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _diff(x, y, f"{path}[{i}]", out, rel_tol)
+        return
+    numbers = (int, float)
+    if isinstance(a, numbers) and isinstance(b, numbers) and not isinstance(a, bool) and not isinstance(b, bool):
+        if a == b or (rel_tol > 0 and math.isclose(a, b, rel_tol=rel_tol, abs_tol=rel_tol)):
+            return
+    elif a == b:
+        return
+    out.append(f"{path}: {a!r} != {b!r}")
+
+
+def compare(before: Path, after: Path, rel_tol: float) -> int:
+    runs = sorted(p.name for p in before.iterdir() if (p / "trials.jsonl").is_file())
+    if not runs:
+        print(f"{before}: no runs with a trials.jsonl", file=sys.stderr)
+        return 1
+    differences = 0
+    n = 0
+    for name in runs:
+        if not (after / name / "trials.jsonl").is_file():
+            print(f"{name}: missing in {after}")
+            differences += 1
+            continue
+        a, b = _records(before / name), _records(after / name)
+        for seed in sorted(set(a) | set(b)):
+            n += 1
+            if seed not in a or seed not in b:
+                print(f"{name} seed {seed}: only in {'after' if seed in b else 'before'}")
+                differences += 1
+                continue
+            out: list[str] = []
+            _diff(a[seed], b[seed], "", out, rel_tol)
+            if out:
+                differences += 1
+                print(f"{name} seed {seed}: {len(out)} field(s) differ")
+                for line in out[:20]:
+                    print(f"    {line}")
+    print(f"{n - differences}/{n} records identical (ignoring {', '.join(WALL_CLOCK_FIELDS + ADDED_FIELDS)})")
+    return 0 if differences == 0 else 1
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("record", help="run the fixed set of trials into OUT")
+    r.add_argument("--out", required=True, type=Path)
+    r.add_argument("--scenario_name", default="default")
+    r.add_argument("--workers", type=int, default=None)
+    c = sub.add_parser("compare", help="compare two recorded sets")
+    c.add_argument("before", type=Path)
+    c.add_argument("after", type=Path)
+    c.add_argument("--rel_tol", type=float, default=0.0, help="numeric tolerance (default 0: bit-identical)")
+    args = p.parse_args()
+    if args.command == "record":
+        return record(args.out, args.scenario_name, args.workers)
+    return compare(args.before, args.after, args.rel_tol)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

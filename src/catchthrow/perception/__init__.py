@@ -1,0 +1,1 @@
+"""Pure perception: ball segmentation, sphere fit and the ballistic estimator (no Drake systems)."""

@@ -1,0 +1,1 @@
+"""Pure planning math, free of Drake systems: Hermite, ballistics, prediction types, catch, release, throw, offline design, FSM."""

@@ -1,0 +1,1 @@
+"""Reads results only: summary statistics, the markdown report, figures, the Meshcat replay."""

@@ -1,1 +1,0 @@
-"""Named scenarios shipped with catchthrow (scenarios.yaml)."""
