@@ -12,20 +12,17 @@ chain (systems/camera.py, systems/ball_tracker.py) is the predictor; with
 
 from __future__ import annotations
 
-import copy
-import functools
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform
-from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Saturation
 
 from catchthrow.config import Scenario
 from catchthrow.planning.throw import throw_speed_ratio_fn
-from catchthrow.robot import kinematics, models
+from catchthrow.robot import kinematics
+from catchthrow.robot.control_plant import make_control_plant
 from catchthrow.robot.limits import TORQUE_LIMIT_NM
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
 from catchthrow.systems.ball_tracker import CameraBallTracker
@@ -33,7 +30,7 @@ from catchthrow.systems.camera import Camera, add_camera
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import GripperController
 from catchthrow.systems.planner import MotionPlanner
-from catchthrow.systems.station import Station, add_station, parse_robot
+from catchthrow.systems.station import Station, add_station
 
 
 @dataclass
@@ -45,52 +42,6 @@ class CatchThrowDiagram:
     planner: MotionPlanner
     controller: InverseDynamicsController
     camera: Camera | None = None
-
-
-def gripper_inertia_at_flange(scenario: Scenario) -> SpatialInertia:
-    """The WSG 50 (body and both fingers, open as while waiting for the
-    ball), as one rigid body about the flange origin, in the flange frame:
-    taken from the station's own gripper model, so the controller's model of
-    the arm carries exactly the payload the simulated arm does before the
-    catch (the ball is not held then). A copy: callers may add to it."""
-    return copy.copy(_gripper_inertia_at_flange(scenario.gripper.open_width_m))
-
-
-@functools.cache
-def _gripper_inertia_at_flange(open_width_m: float) -> SpatialInertia:
-    # Parsed once per process (every trial builds a control plant); about the
-    # flange, the base height does not enter.
-    from pydrake.multibody.plant import MultibodyPlant
-
-    plant = MultibodyPlant(time_step=0.0)
-    iiwa, wsg = parse_robot(plant, 0.0, with_gripper=True)
-    plant.Finalize()
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, wsg, [open_width_m / 2, open_width_m / 2])
-    return plant.CalcSpatialInertia(
-        context, plant.GetFrameByName(models.IIWA_FLANGE_LINK, iiwa), plant.GetBodyIndices(wsg)
-    )
-
-
-def make_control_plant(scenario: Scenario, *, holding_ball: bool = False):
-    """iiwa + the gripper as a rigid payload, for inverse dynamics: the catch
-    controller's model (no ball yet), or with `holding_ball` the ball added
-    at p_GB, for auditing the throw (γ's mass matrix, joint torques)."""
-    from pydrake.multibody.plant import MultibodyPlant
-
-    plant = MultibodyPlant(time_step=0.0)
-    iiwa, _ = parse_robot(plant, scenario.robot.base_height_m, with_gripper=False)
-    inertia = gripper_inertia_at_flange(scenario)
-    if holding_ball:
-        p_7B = models.gripper_mount_transform() @ kinematics.P_GB_M  # ball centre in the flange frame
-        ball = SpatialInertia.SolidSphereWithMass(scenario.ball.mass_kg, scenario.ball.radius_m)
-        inertia += ball.Shift(-p_7B)
-    payload = plant.AddRigidBody("payload", iiwa, inertia)
-    plant.WeldFrames(
-        plant.GetFrameByName(models.IIWA_FLANGE_LINK, iiwa), payload.body_frame(), RigidTransform()
-    )
-    plant.Finalize()
-    return plant
 
 
 def build_diagram(scenario: Scenario, design, trial_seed: int) -> CatchThrowDiagram:

@@ -22,8 +22,9 @@ from catchthrow.planning import ballistics
 from catchthrow.planning.design import load_design
 from catchthrow.planning.fsm import Mode
 from catchthrow.robot import kinematics
+from catchthrow.robot.control_plant import make_control_plant
 from catchthrow.robot.limits import TORQUE_LIMIT_NM, VELOCITY_LIMIT_RADPS
-from catchthrow.sim.diagram import build_diagram, make_control_plant
+from catchthrow.sim.diagram import build_diagram
 from catchthrow.sim.monitor import SimulationMonitor
 
 

@@ -30,6 +30,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 
 from catchthrow.config import Scenario
 from catchthrow.robot import models
+from catchthrow.robot.models import parse_robot
 
 
 @dataclass
@@ -47,29 +48,6 @@ class Station:
     @property
     def gripper_body(self):
         return self.plant.GetBodyByName(models.WSG_BODY, self.wsg)
-
-
-def parse_robot(plant: MultibodyPlant, base_height_m: float, *, with_gripper: bool = True):
-    """iiwa welded at the base (and the WSG 50 at the flange) into `plant`."""
-    parser = Parser(plant)
-    models.register_package(parser.package_map())
-    (iiwa,) = parser.AddModelsFromUrl(models.IIWA14_URL)
-    plant.WeldFrames(
-        plant.world_frame(),
-        plant.GetFrameByName(models.IIWA_BASE_LINK, iiwa),
-        RigidTransform([0.0, 0.0, base_height_m]),
-    )
-    wsg = None
-    if with_gripper:
-        (wsg,) = parser.AddModelsFromUrl(models.WSG50_URL)
-        plant.WeldFrames(
-            plant.GetFrameByName(models.IIWA_FLANGE_LINK, iiwa),
-            plant.GetFrameByName(models.WSG_BODY, wsg),
-            models.gripper_mount_transform(),
-        )
-    return iiwa, wsg
-
-
 
 
 def _add_static_box(plant, name, size_m, center_m, rgba, collide=True):

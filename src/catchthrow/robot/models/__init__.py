@@ -57,3 +57,28 @@ def gripper_mount_transform():
     from pydrake.math import RigidTransform
 
     return RigidTransform(kinematics.GRIPPER_MOUNT)
+
+
+def parse_robot(plant, base_height_m: float, *, with_gripper: bool = True):
+    """iiwa welded at the base (and the WSG 50 at the flange) into `plant`
+    (a pydrake MultibodyPlant); returns the model instances (wsg: None without it)."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+
+    parser = Parser(plant)
+    register_package(parser.package_map())
+    (iiwa,) = parser.AddModelsFromUrl(IIWA14_URL)
+    plant.WeldFrames(
+        plant.world_frame(),
+        plant.GetFrameByName(IIWA_BASE_LINK, iiwa),
+        RigidTransform([0.0, 0.0, base_height_m]),
+    )
+    wsg = None
+    if with_gripper:
+        (wsg,) = parser.AddModelsFromUrl(WSG50_URL)
+        plant.WeldFrames(
+            plant.GetFrameByName(IIWA_FLANGE_LINK, iiwa),
+            plant.GetFrameByName(WSG_BODY, wsg),
+            gripper_mount_transform(),
+        )
+    return iiwa, wsg
