@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from catchthrow.config import Scenario
+from catchthrow.config.schema import Scenario
 
 
 @dataclass(frozen=True)

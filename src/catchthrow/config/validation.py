@@ -1,0 +1,111 @@
+"""Range validation of a whole scenario: one line naming the key, the value
+and the allowed range.
+
+Every field is checked from its own declaration in `schema.py` (so a new
+field cannot be forgotten here); the checks below `_cross_field_checks` are
+the ones that relate two fields or a field to the robot's reach.
+"""
+
+import dataclasses as dc
+import math
+
+import numpy as np
+
+from catchthrow.config.errors import ScenarioError
+from catchthrow.config.schema import Allowed, Scenario
+from catchthrow.physics import STANDARD_GRAVITY_MPS2
+
+
+def _require(ok: bool, key: str, value, allowed: str) -> None:
+    if not ok:
+        raise ScenarioError(f"{key}: {value!r} is out of range (allowed: {allowed})")
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _within(value, allowed: Allowed) -> bool:
+    if allowed.kind == "choice":
+        return value in allowed.choices
+    if allowed.kind == "number":
+        low_ok = value > allowed.low if allowed.low_open else value >= allowed.low
+        return _is_number(value) and math.isfinite(value) and low_ok and value <= allowed.high
+    if allowed.kind == "interval":
+        return (
+            isinstance(value, list) and len(value) == 2 and all(_is_number(x) for x in value)
+            and allowed.low <= value[0] <= value[1] <= allowed.high
+        )
+    if allowed.kind == "vector3":
+        return isinstance(value, list) and len(value) == 3 and all(_is_number(x) and math.isfinite(x) for x in value)
+    if allowed.kind == "angles":
+        return (
+            isinstance(value, list) and 1 <= len(value) <= allowed.max_count
+            and all(_is_number(x) and abs(float(x)) <= allowed.high for x in value)
+        )
+    raise ValueError(f"unknown kind {allowed.kind!r}")
+
+
+def _check_declared(obj, path: str) -> None:
+    for f in dc.fields(obj):
+        value = getattr(obj, f.name)
+        key = f"{path}.{f.name}" if path else f.name
+        if dc.is_dataclass(value):
+            _check_declared(value, key)
+            continue
+        allowed = f.metadata.get("allowed")
+        if allowed is not None:
+            _require(_within(value, allowed), key, value, allowed.describe())
+
+
+# Upper bound on any iiwa 14 throw: a ball leaving the gripper at 4.5 m/s (above
+# the 3.9–4.3 m/s measured at rated joint speed, SPEC §9), at the best angle,
+# from 1.5 m above the base, released 1.2 m out from the base.
+_MAX_BALL_SPEED_MPS = 4.5
+_MAX_RELEASE_ABOVE_BASE_M = 1.5
+_MAX_RELEASE_REACH_M = 1.2
+
+
+def max_throw_range_m(release_height_above_target_m: float) -> float:
+    """Horizontal reach (from the base) no release state can exceed."""
+    v, g = _MAX_BALL_SPEED_MPS, STANDARD_GRAVITY_MPS2
+    h = max(release_height_above_target_m, 0.0)
+    return _MAX_RELEASE_REACH_M + v / g * math.sqrt(v * v + 2 * g * h)
+
+
+def _cross_field_checks(s: Scenario, check_reach: bool) -> None:
+    G = s.gripper
+    _require(
+        G.closed_width_m < G.open_width_m, "gripper.closed_width_m", G.closed_width_m,
+        f"0 ≤ w < open_width_m ({G.open_width_m})",
+    )
+    Th = s.throw
+    _require(
+        Th.release_offset_s < Th.final_offset_s <= Th.release_offset_s + 3.0,
+        "throw.final_offset_s", Th.final_offset_s,
+        f"release_offset_s ({Th.release_offset_s}) < t ≤ release_offset_s + 3 s",
+    )
+    P = s.perception
+    _require(
+        math.dist(P.camera_position_m, P.camera_look_at_m) > 0.1, "perception.camera_look_at_m", P.camera_look_at_m,
+        "at least 0.1 m from camera_position_m",
+    )
+    if check_reach:
+        T = s.target
+        target = s.target_position_m()
+        horizontal = float(np.hypot(target[0], target[1]))
+        limit = max_throw_range_m(s.robot.base_height_m + _MAX_RELEASE_ABOVE_BASE_M - T.height_m)
+        _require(
+            horizontal <= limit,
+            "target.distance_m", T.distance_m,
+            f"a target within {limit:.2f} m of the robot base (this one is {horizontal:.2f} m away,"
+            " beyond any iiwa 14 throw)",
+        )
+
+
+def validate(s: Scenario, *, check_reach: bool = True) -> None:
+    """Raise ScenarioError for the first bad value: each field against its
+    declared range, then the checks that relate fields (and, with
+    `check_reach`, the target against the iiwa's largest possible throw)."""
+    _check_declared(s, "")
+    _cross_field_checks(s, check_reach)
