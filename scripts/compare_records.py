@@ -69,10 +69,10 @@ def _records(run_dir: Path) -> dict[int, dict]:
     return out
 
 
-def _diff(a, b, path: str, out: list[str], rel_tol: float) -> None:
+def _diff(a, b, path: str, out: list[str], rel_tol: float, ignore: tuple = ()) -> None:
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):
-            if k in WALL_CLOCK_FIELDS or k in ADDED_FIELDS:
+            if k in WALL_CLOCK_FIELDS or k in ADDED_FIELDS or (not path and k in ignore):
                 continue
             if k not in a or k not in b:
                 out.append(f"{path}.{k}: only in {'after' if k in b else 'before'}")
@@ -95,7 +95,7 @@ def _diff(a, b, path: str, out: list[str], rel_tol: float) -> None:
     out.append(f"{path}: {a!r} != {b!r}")
 
 
-def compare(before: Path, after: Path, rel_tol: float) -> int:
+def compare(before: Path, after: Path, rel_tol: float, ignore: tuple = ()) -> int:
     runs = sorted(p.name for p in before.iterdir() if (p / "trials.jsonl").is_file())
     if not runs:
         print(f"{before}: no runs with a trials.jsonl", file=sys.stderr)
@@ -115,13 +115,14 @@ def compare(before: Path, after: Path, rel_tol: float) -> int:
                 differences += 1
                 continue
             out: list[str] = []
-            _diff(a[seed], b[seed], "", out, rel_tol)
+            _diff(a[seed], b[seed], "", out, rel_tol, ignore)
             if out:
                 differences += 1
                 print(f"{name} seed {seed}: {len(out)} field(s) differ")
                 for line in out[:20]:
                     print(f"    {line}")
-    print(f"{n - differences}/{n} records identical (ignoring {', '.join(WALL_CLOCK_FIELDS + ADDED_FIELDS)})")
+    ignored = ", ".join(WALL_CLOCK_FIELDS + ADDED_FIELDS + tuple(ignore))
+    print(f"{n - differences}/{n} records identical (ignoring {ignored})")
     return 0 if differences == 0 else 1
 
 
@@ -136,10 +137,14 @@ def main() -> int:
     c.add_argument("before", type=Path)
     c.add_argument("after", type=Path)
     c.add_argument("--rel_tol", type=float, default=0.0, help="numeric tolerance (default 0: bit-identical)")
+    c.add_argument(
+        "--ignore", action="append", default=[],
+        help="a top-level field a change redefined on purpose (repeatable), e.g. c1_joint_velocity_jump",
+    )
     args = p.parse_args()
     if args.command == "record":
         return record(args.out, args.scenario_name, args.workers)
-    return compare(args.before, args.after, args.rel_tol)
+    return compare(args.before, args.after, args.rel_tol, tuple(args.ignore))
 
 
 if __name__ == "__main__":

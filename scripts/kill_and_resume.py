@@ -11,7 +11,6 @@ as the reference (wall-clock fields aside).
 """
 
 import argparse
-import json
 import os
 import shutil
 import signal
@@ -20,7 +19,8 @@ import sys
 import time
 from pathlib import Path
 
-from catchthrow.runner.experiment import load_records, strip_wall_clock
+from catchthrow.runner.experiment import strip_wall_clock
+from catchthrow.runner.rundir import RunDir
 
 
 def main():
@@ -36,25 +36,25 @@ def main():
     cmd = [sys.executable, "-m", "catchthrow.cli", "experiment", "--scenario_name", "default",
            "--trials", str(args.trials), "--seed", str(args.seed), "--workers", "2", "--out", str(out)]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    path = out / "trials.jsonl"
-    while not (path.exists() and path.read_bytes().count(b"\n") >= args.kill_at):
+    run = RunDir(out)
+    while run.line_count() < args.kill_at:
         if proc.poll() is not None:
             sys.exit("the run ended before it could be killed")
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers, like a power cut
     proc.wait()
-    data = path.read_bytes()
-    newline = b"\n"
-    print(f"killed at {data.count(newline)} lines; file ends on a whole line: {data.endswith(newline)}")
+    print(f"killed at {run.line_count()} lines; file ends on a whole line: {run.ends_on_whole_line()}")
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    seeds = [json.loads(line)["seed"] for line in path.read_text().splitlines()]
+    seeds = [r["seed"] for r in run.read_records()]  # file order: a repeated seed would show
+    whole = run.ends_on_whole_line()
     expected = list(range(args.seed, args.seed + args.trials))
-    print(f"after the re-run: {len(seeds)} records, each seed once: {sorted(seeds) == expected}")
-    same = [strip_wall_clock(r) for r in load_records(out)] == [
-        strip_wall_clock(r) for r in load_records(args.reference)
+    print(f"after the re-run: {len(seeds)} records, each seed once: {sorted(seeds) == expected}, "
+          f"file ends on a whole line: {whole}")
+    same = [strip_wall_clock(r) for r in run.load_records()] == [
+        strip_wall_clock(r) for r in RunDir(args.reference).load_records()
     ]
     print(f"same records as {args.reference} (wall-clock fields aside): {same}")
-    sys.exit(0 if same and sorted(seeds) == expected else 1)
+    sys.exit(0 if same and whole and sorted(seeds) == expected else 1)
 
 
 if __name__ == "__main__":

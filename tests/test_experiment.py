@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from catchthrow.config import dump_scenario, load_scenario, with_overrides
-from catchthrow.runner import experiment
+from catchthrow.config import dump_scenario, load_scenario, shipped_scenario_names, with_overrides
+from catchthrow.runner import experiment, rundir
 from catchthrow.runner.experiment import (
     ExperimentError,
     load_records,
@@ -32,6 +32,8 @@ from catchthrow.runner.experiment import (
     run_experiment,
     strip_wall_clock,
 )
+from catchthrow.runner.pool import WorkerPool
+from catchthrow.runner.rundir import RunDir, TrialDir, atomic_files_into, atomic_path, atomic_write
 
 TESTS_DIR = Path(__file__).resolve().parent
 SRC_DIR = Path(experiment.__file__).resolve().parents[1]
@@ -270,6 +272,163 @@ def test_corrupt_line_in_the_middle_is_refused(scenario, tmp_path):
         run_experiment(
             scenario, trials=3, base_seed=BASE, workers=0, out_dir=tmp_path, trial_fn=fake_trial, progress=False
         )
+
+
+# --- the run directory (RunDir / TrialDir) -----------------------------------
+
+
+@pytest.mark.parametrize("name", shipped_scenario_names())
+def test_run_dir_reloads_the_scenario_exactly(name, tmp_path):
+    """What a run was made with is what comes back: the typed scenario, not a
+    file of named scenarios (which silently gave the default one) nor a raw
+    dict with defaults of its own."""
+    scenario = load_scenario(scenario_name=name, scenario_text="perception: {mode: ground_truth}")
+    run = RunDir(tmp_path).create()
+    assert run.scenario() is None
+    text = run.prepare_scenario(scenario)
+    assert text == (tmp_path / "scenario.yaml").read_text() == dump_scenario(scenario)
+    assert run.scenario() == scenario
+    assert run.prepare_scenario(scenario) == text  # same scenario again: accepted, file as it was
+    if name == "pedestal_2p5":
+        back = run.scenario()
+        assert back.robot.base_height_m == 1.2 and back.target.reference == "base"
+        target, base = back.target_position_m(), back.base_position_m()
+        assert np.hypot(*(target[:2] - base[:2])) == pytest.approx(2.5)
+
+
+def test_run_dir_refuses_a_scenario_it_cannot_read(tmp_path):
+    (tmp_path / "scenario.yaml").write_text("robot: {no_such_key: 1}\n")
+    with pytest.raises(ExperimentError, match="no_such_key"):
+        RunDir(tmp_path).scenario()
+
+
+def test_a_torn_tail_is_ignored_by_readers_and_cut_before_appending(tmp_path):
+    run = RunDir(tmp_path).create()
+    good = [experiment.record_line({"seed": s, "success": True}) for s in (1, 2)]
+    torn = experiment.record_line({"seed": 3, "success": False})[:9]
+    run.trials_path.write_bytes(b"".join(good) + torn)
+    assert [r["seed"] for r in run.read_records()] == [1, 2]
+    assert run.trials_path.read_bytes().endswith(torn)  # a reader leaves the file alone
+    assert not run.ends_on_whole_line() and run.line_count() == 2
+    assert [r["seed"] for r in run.recover_records()] == [1, 2]
+    assert run.trials_path.read_bytes() == b"".join(good)  # exactly the valid prefix, durably
+    with run.appender() as out:
+        out.append(experiment.record_line({"seed": 3, "success": False}))
+    assert [r["seed"] for r in run.read_records()] == [1, 2, 3] and run.ends_on_whole_line()
+    with pytest.raises(ValueError):
+        with run.appender() as out:
+            out.append(b'{"seed": 4}\n{"seed": 5}\n')  # one record, one line
+
+
+def test_atomic_write_shows_the_old_file_or_the_whole_new_one(tmp_path, monkeypatch):
+    path = tmp_path / "report.md"
+    atomic_write(path, "old\n")
+    # The rename is the commit point: make it fail and nothing of the new file shows.
+    real_replace = os.replace
+
+    def failing_replace(src, dst):
+        assert Path(dst).read_text() == "old\n"  # at this point the new bytes are all written elsewhere
+        raise OSError("disk full")
+
+    monkeypatch.setattr(rundir.os, "replace", failing_replace)
+    with pytest.raises(OSError, match="disk full"):
+        atomic_write(path, "new " * 1000)
+    monkeypatch.setattr(rundir.os, "replace", real_replace)
+    assert path.read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.md"]  # no temporary left behind
+    atomic_write(path, b"new\n")
+    assert path.read_bytes() == b"new\n"
+
+    # A writer that names its own file gets a temporary path with the same suffix.
+    with atomic_path(tmp_path / "replay.html") as tmp:
+        assert tmp.suffix == ".html" and tmp.parent == tmp_path
+        tmp.write_text("<html>half")
+        assert not (tmp_path / "replay.html").exists()
+    assert (tmp_path / "replay.html").read_text() == "<html>half"
+    with pytest.raises(RuntimeError):
+        with atomic_path(tmp_path / "replay.html") as tmp:
+            tmp.write_text("broken")
+            raise RuntimeError("the writer failed")
+    assert (tmp_path / "replay.html").read_text() == "<html>half"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["replay.html", "report.md"]
+
+
+def test_files_written_into_a_staging_dir_appear_whole(tmp_path):
+    dest = tmp_path / "representative"
+    with atomic_files_into(dest) as staging:
+        (staging / "fig4_fsm.png").write_bytes(b"png")
+        assert not (dest / "fig4_fsm.png").exists()  # nothing shows until the writer is done
+    assert (dest / "fig4_fsm.png").read_bytes() == b"png"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["representative"]
+
+
+def test_trial_dir_round_trip(tmp_path):
+    scenario = load_scenario(scenario_name="pedestal_2p5")
+    out = TrialDir(tmp_path / "trial").create()
+    out.write_scenario(scenario)
+    out.write_record({"seed": 300, "success": False, "trace_path": "trace.npz"})
+    assert out.save_trace({"t_s": np.arange(3) * 1e-3, "base_height_m": np.array(1.2)}) == "trace.npz"
+    assert out.scenario() == scenario
+    assert out.read_record() == {"seed": 300, "success": False, "trace_path": "trace.npz"}
+    assert (out.path / "record.json").read_text().endswith("}\n")
+    trace = out.load_trace()
+    assert trace["t_s"].tolist() == [0.0, 0.001, 0.002] and float(trace["base_height_m"]) == 1.2
+    assert sorted(p.name for p in out.path.iterdir()) == ["record.json", "scenario.yaml", "trace.npz"]
+
+
+def test_run_dir_loads_the_trace_a_record_names_and_nothing_outside(tmp_path):
+    run = RunDir(tmp_path / "run").create()
+    np.savez_compressed(tmp_path / "elsewhere.npz", q_rad=np.zeros((1, 7)))  # a real file outside the run
+    rel = run.save_trace(301, {"q_rad": np.ones((2, 7))})
+    assert rel == "trials/seed_000301/trace.npz" == experiment.trace_relpath(301)
+    assert run.load_trace({"trace_path": rel})["q_rad"].shape == (2, 7)
+    assert run.load_trace({"trace_path": None}) is None
+    assert run.load_trace({"trace_path": "trials/seed_000302/trace.npz"}) is None  # gone
+    assert run.load_trace({"trace_path": "../elsewhere.npz"}) is None
+
+
+def test_stopping_the_pool_terminates_a_running_worker():
+    """The crash-safety stop (Ctrl-C, a dead worker) finds the workers through
+    public multiprocessing API and kills a trial that would otherwise run on."""
+    pool = WorkerPool(1, int)  # int() is a picklable no-op initializer
+    try:
+        fut = pool.submit(time.sleep, 60.0)
+        deadline = time.monotonic() + 30.0
+        while not fut.running() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        workers = pool.worker_processes()
+        assert len(workers) == 1 and workers[0].is_alive()
+        t0 = time.monotonic()
+    finally:
+        pool.stop()
+    assert time.monotonic() - t0 < 15.0
+    assert not workers[0].is_alive()
+
+
+def test_stopping_the_pool_terminates_a_worker_still_starting_up():
+    """A worker that has not finished its initializer yet (Ctrl-C right after
+    the start) is the pool's too: it is stopped before it can take a task."""
+    pool = WorkerPool(1, time.sleep, (60.0,))  # an initializer that takes a minute
+    try:
+        pool.submit(time.sleep, 60.0)
+        workers = pool.worker_processes()
+        assert len(workers) == 1 and workers[0].is_alive()
+        assert [p.name for p in workers][0].startswith(pool.name)
+        t0 = time.monotonic()
+    finally:
+        pool.stop()
+    assert time.monotonic() - t0 < 15.0
+    assert not workers[0].is_alive()
+
+
+def test_the_runner_uses_no_private_pool_state_and_writes_only_through_rundir():
+    runner = Path(experiment.__file__).parent
+    for path in sorted(runner.glob("*.py")):
+        text = path.read_text()
+        assert "._processes" not in text, path.name  # the executor's private worker table
+        if path.name not in ("rundir.py", "jsonl.py"):
+            for call in ("os.replace(", "os.rename(", "savez", "write_text(", "write_bytes(", "open("):
+                assert call not in text, f"{path.name}: {call} (write through runner.rundir)"
 
 
 def _runner_code(out_dir: Path, n: int) -> str:

@@ -1,6 +1,6 @@
 """The package's layers, read from its own imports: no module imports a higher layer.
 
-The order (README, Architecture): physics < config < robot < planning <
+The order (README, Architecture): physics, files < config < robot < planning <
 perception < systems < sim < runner < reporting < cli. Pure layers (physics,
 config's schema, planning, perception) hold no Drake systems.
 """
@@ -13,9 +13,9 @@ import pytest
 import catchthrow
 
 PACKAGE_DIR = Path(catchthrow.__file__).parent
-LAYERS = ("physics", "config", "robot", "planning", "perception", "systems", "sim", "runner", "reporting", "cli")
+LAYERS = ("physics", "files", "config", "robot", "planning", "perception", "systems", "sim", "runner", "reporting", "cli")
 # Pure math: may use numpy/scipy, not Drake's systems framework or plant.
-PURE_LAYERS = ("physics", "planning", "perception")
+PURE_LAYERS = ("physics", "files", "planning", "perception")
 
 
 def _layer(module: str) -> str:

@@ -1,7 +1,7 @@
 """The offline Drake models in catchthrow/models agree with catchthrow.robot.kinematics.
 
-* all three models parse from `package://catchthrow_models/...` without
-  anything remote (primitive geometry only);
+* both model files parse from `package://catchthrow_models/...` without
+  anything remote (primitive geometry only), and so does the generated ball;
 * the iiwa's limits are the KUKA data-sheet values;
 * Drake's forward kinematics and Jacobian of the URDF equal the pure-numpy MDH
   kinematics to 1e-9 over 1,000+ random configurations;
@@ -9,7 +9,11 @@
   physically valid inertias, and the same mass matrix and gravity torques as a
   reference model built in Drake's own link frames from the published figures;
 * the WSG 50 and tennis-ball conventions (finger travel, held-ball position,
-  mass, radius, contact properties).
+  mass, radius, contact properties);
+* the generated ball's physics (robot/models/ball.py): the thick-shell
+  inertia, and the Hunt–Crossley dissipation chosen for a restitution gives
+  that restitution at 7 m/s when Drake simulates the impact, and when the
+  impact is integrated independently in SI units.
 """
 
 from __future__ import annotations
@@ -18,14 +22,19 @@ import re
 
 import numpy as np
 import pytest
-from pydrake.geometry import Sphere
+from pydrake.geometry import AddContactMaterial, HalfSpace, ProximityProperties, Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, ContactModel, CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+from catchthrow.config import Ball
 from catchthrow.robot import kinematics, models
+from catchthrow.robot.models import ball as ball_model
+
+DEFAULT_BALL = Ball()  # the `default` scenario's ball: r = 35 mm, m = 58 g, e = 0.75
 
 N_CONFIGS = 1200
 TOL = 1e-9
@@ -106,7 +115,7 @@ class Station:
         models.register_package(parser.package_map())
         (self.iiwa,) = parser.AddModelsFromUrl(models.IIWA14_URL)
         (self.wsg,) = parser.AddModelsFromUrl(models.WSG50_URL)
-        (self.ball,) = parser.AddModelsFromUrl(models.BALL_URL)
+        self.ball = models.add_ball(self.plant, DEFAULT_BALL.radius_m, DEFAULT_BALL.mass_kg, DEFAULT_BALL.restitution)
         plant = self.plant
         self.F0 = plant.GetFrameByName(models.IIWA_BASE_LINK, self.iiwa)
         self.F7 = plant.GetFrameByName(models.IIWA_FLANGE_LINK, self.iiwa)
@@ -143,13 +152,16 @@ def configs() -> np.ndarray:
 # Parsing, offline.
 
 
-@pytest.mark.parametrize("url", [models.IIWA14_URL, models.WSG50_URL, models.BALL_URL])
+@pytest.mark.parametrize("url", [models.IIWA14_URL, models.WSG50_URL, "ball"])
 def test_each_model_parses_alone(url: str) -> None:
     plant = MultibodyPlant(0.0)
     parser = Parser(plant)
     models.register_package(parser.package_map())
     models.register_package(parser.package_map())  # idempotent
-    instances = parser.AddModelsFromUrl(url)
+    if url == "ball":
+        instances = parser.AddModelsFromString(ball_model.ball_sdf(0.035, 0.058, 0.75), "sdf")
+    else:
+        instances = parser.AddModelsFromUrl(url)
     assert len(instances) == 1
     plant.Finalize()
 
@@ -164,9 +176,12 @@ def test_package_registered_at_models_dir() -> None:
     )
 
 
-@pytest.mark.parametrize("filename", ["iiwa14.urdf", "wsg50.sdf", "tennis_ball.sdf"])
+@pytest.mark.parametrize("filename", ["iiwa14.urdf", "wsg50.sdf", "generated ball"])
 def test_model_files_are_offline_and_relative(filename: str) -> None:
-    raw = (models.MODELS_DIR / filename).read_text()
+    if filename == "generated ball":
+        raw = ball_model.ball_sdf(0.035, 0.058, 0.75)
+    else:
+        raw = (models.MODELS_DIR / filename).read_text()
     text = re.sub(r"<!--.*?-->", "", raw, flags=re.DOTALL)  # comments may cite sources
     assert "<mesh" not in text
     assert "drake_models" not in text
@@ -313,7 +328,7 @@ def test_held_ball_between_fingers(station: Station) -> None:
     q = np.array([0.3, 0.5, -0.2, -1.2, 0.4, 0.9, -0.6])
     station.set_q(q)
     gap = 0.001
-    plant.SetPositions(ctx, station.wsg, [models.BALL_RADIUS_M + gap] * 2)
+    plant.SetPositions(ctx, station.wsg, [DEFAULT_BALL.radius_m + gap] * 2)
     X_WB = RigidTransform(kinematics.point_position(q))
     plant.SetFreeBodyPose(
         ctx, plant.GetBodyByName(models.BALL_BODY, station.ball), X_WB
@@ -338,7 +353,7 @@ def test_held_ball_between_fingers(station: Station) -> None:
             ctx, station.FG, plant.GetFrameByName(finger, station.wsg)
         )
         np.testing.assert_allclose(
-            X_GF.translation(), [sign * (models.BALL_RADIUS_M + gap), 0, 0], atol=1e-12
+            X_GF.translation(), [sign * (DEFAULT_BALL.radius_m + gap), 0, 0], atol=1e-12
         )
 
 
@@ -449,23 +464,122 @@ def test_ball(station: Station) -> None:
     plant = station.plant
     ball = plant.GetBodyByName(models.BALL_BODY, station.ball)
     assert ball.is_floating_base_body()
-    assert ball.default_mass() == pytest.approx(models.BALL_MASS_KG)
+    assert ball.default_mass() == pytest.approx(DEFAULT_BALL.mass_kg)
     assert ball.default_mass() == pytest.approx(0.058)
     inertia = ball.default_rotational_inertia().get_moments()
-    np.testing.assert_allclose(inertia, [4.0e-5] * 3)
+    # Thick shell, 6 mm wall: within 0.5 % of the hand-written model's 4.0e-5 kg m².
+    np.testing.assert_allclose(inertia, [ball_model.shell_inertia_kgm2(0.058, 0.035)] * 3, rtol=1e-12)
+    np.testing.assert_allclose(inertia, [4.0e-5] * 3, rtol=0.005)
     inspector = station.scene_graph.model_inspector()
     geometries = plant.GetCollisionGeometriesForBody(ball)
     assert len(geometries) == 1
     shape = inspector.GetShape(geometries[0])
     assert isinstance(shape, Sphere)
-    assert shape.radius() == pytest.approx(models.BALL_RADIUS_M)
+    assert shape.radius() == pytest.approx(DEFAULT_BALL.radius_m)
     assert shape.radius() == pytest.approx(0.035)
     props = inspector.GetProximityProperties(geometries[0])
-    assert props.GetProperty("material", "point_contact_stiffness") > 0
-    assert props.GetProperty("material", "hunt_crossley_dissipation") > 0
+    assert props.GetProperty("material", "point_contact_stiffness") == pytest.approx(1.2e4)
+    d = props.GetProperty("material", "hunt_crossley_dissipation")
+    assert d == pytest.approx(ball_model.dissipation_for_restitution(0.75))
+    assert d == pytest.approx(0.0708, abs=5e-5)  # e = 0.75 at 7 m/s (the hand-written file had 0.07)
     friction = props.GetProperty("material", "coulomb_friction")
     assert friction.static_friction() == pytest.approx(0.8)
     assert friction.dynamic_friction() == pytest.approx(0.8)
+
+
+def test_shell_inertia_spans_solid_sphere_to_thin_shell() -> None:
+    m, r = 0.058, 0.035
+    assert ball_model.shell_inertia_kgm2(m, r, wall_m=r) == pytest.approx(0.4 * m * r**2, rel=1e-12)
+    assert ball_model.shell_inertia_kgm2(m, r, wall_m=1.0) == pytest.approx(0.4 * m * r**2, rel=1e-12)
+    assert ball_model.shell_inertia_kgm2(m, r, wall_m=1e-7) == pytest.approx(2 / 3 * m * r**2, rel=1e-5)
+    # Equal-density difference of two solid spheres, written out.
+    a = r - ball_model.WALL_THICKNESS_M
+    rho = m / (4 / 3 * np.pi * (r**3 - a**3))
+    expected = 0.4 * (4 / 3 * np.pi * rho) * (r**5 - a**5)
+    assert ball_model.shell_inertia_kgm2(m, r) == pytest.approx(expected, rel=1e-12)
+
+
+def test_restitution_of_the_hunt_crossley_impact() -> None:
+    e = ball_model.restitution_for_dissipation_product
+    assert e(0.0) == pytest.approx(1.0, abs=1e-8)
+    values = [e(c) for c in (0.1, 0.3, 0.5, 1.0, 3.0, 10.0)]
+    assert all(a > b for a, b in zip(values, values[1:], strict=False))  # more damping, less rebound
+    assert e(0.49) == pytest.approx(0.752, abs=1e-3)  # the hand-written model's d = 0.07 s/m at 7 m/s
+    # Beyond c = 1 the force vanishes at ξ' = −1/c and the ball coasts out at that speed.
+    assert e(50.0) == pytest.approx(1 / 50.0, rel=1e-6)
+    assert ball_model.dissipation_for_restitution(1.0) == 0.0
+    with pytest.raises(ValueError):
+        e(-0.1)
+
+
+def _impact_restitution_si(mass_kg, stiffness_npm, d_spm, v_mps, steps=20_000) -> float:
+    """m ẍ = −max(0, k x (1 + d ẋ)) in SI units, classic RK4 at a fixed step
+    (no scipy, no scaling): an independent check of the dimensionless ODE."""
+    t_contact = np.pi * np.sqrt(mass_kg / stiffness_npm)
+    h = 4 * t_contact / steps
+
+    def acc(x, v):
+        return -max(0.0, stiffness_npm * x * (1 + d_spm * v)) / mass_kg if x > 0 else 0.0
+
+    x, v = 0.0, v_mps
+    for _ in range(steps):
+        k1x, k1v = v, acc(x, v)
+        k2x, k2v = v + h / 2 * k1v, acc(x + h / 2 * k1x, v + h / 2 * k1v)
+        k3x, k3v = v + h / 2 * k2v, acc(x + h / 2 * k2x, v + h / 2 * k2v)
+        k4x, k4v = v + h * k3v, acc(x + h * k3x, v + h * k3v)
+        x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+        v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        if x < 0 and v < 0:
+            return -v / v_mps
+    raise AssertionError("no separation")
+
+
+@pytest.mark.parametrize("restitution", [0.3, 0.75, 0.9])
+def test_dissipation_gives_the_restitution_integrated_independently(restitution) -> None:
+    d = ball_model.dissipation_for_restitution(restitution)
+    e = _impact_restitution_si(0.058, ball_model.POINT_CONTACT_STIFFNESS_NPM, d, ball_model.REFERENCE_IMPACT_SPEED_MPS)
+    assert e == pytest.approx(restitution, abs=0.01)
+    # Independent of mass and stiffness (a linear spring): only d·v matters.
+    e2 = _impact_restitution_si(0.2, 5e4, d, ball_model.REFERENCE_IMPACT_SPEED_MPS)
+    assert e2 == pytest.approx(restitution, abs=0.01)
+
+
+def _drake_restitution(radius_m, mass_kg, restitution, v_mps) -> float:
+    """Drop the generated ball at v_mps on a near-rigid, undamped half-space in
+    a continuous plant (point contact, no gravity so that only the contact
+    acts) and return rebound speed / impact speed."""
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlantSceneGraph(builder, 0.0)
+    plant.set_contact_model(ContactModel.kPoint)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    instance = models.add_ball(plant, radius_m, mass_kg, restitution)
+    props = ProximityProperties()
+    # k₂ ≫ k₁ and d₂ = 0: Drake's pair combination leaves the ball's k and d.
+    AddContactMaterial(0.0, 1e12, CoulombFriction(0.8, 0.8), props)
+    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground", props)
+    plant.Finalize()
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.get_mutable_integrator().set_target_accuracy(1e-9)
+    context = simulator.get_mutable_context()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    body = plant.GetBodyByName(models.BALL_BODY, instance)
+    gap_m = 1e-3
+    plant.SetFreeBodyPose(plant_context, body, RigidTransform([0.0, 0.0, radius_m + gap_m]))
+    plant.SetVelocities(plant_context, instance, [0.0, 0.0, 0.0, 0.0, 0.0, -v_mps])
+    t_contact = np.pi * np.sqrt(mass_kg / ball_model.POINT_CONTACT_STIFFNESS_NPM)
+    simulator.AdvanceTo(gap_m / v_mps + 3 * t_contact)
+    v_after = plant.GetVelocities(plant_context, instance)[5]
+    assert plant.GetPositions(plant_context, instance)[6] > radius_m  # left the ground
+    return v_after / v_mps
+
+
+@pytest.mark.parametrize(
+    "radius_m, mass_kg, restitution", [(0.035, 0.058, 0.75), (0.04, 0.07, 0.5), (0.035, 0.058, 0.95)]
+)
+def test_drake_rebound_matches_the_scenario_restitution(radius_m, mass_kg, restitution) -> None:
+    e = _drake_restitution(radius_m, mass_kg, restitution, ball_model.REFERENCE_IMPACT_SPEED_MPS)
+    assert e == pytest.approx(restitution, abs=1e-3)  # measured: to 3e-9
 
 
 def test_wsg_masses(station: Station) -> None:

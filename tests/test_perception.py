@@ -8,11 +8,11 @@ from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from catchthrow.config import load_scenario
+from catchthrow.config import load_scenario, with_overrides
 from catchthrow.perception import ball_estimation as perception
 from catchthrow.planning import ballistics
 from catchthrow.planning.fsm import FsmState, Mode
-from catchthrow.systems.ball_tracker import CameraBallTracker
+from catchthrow.systems.ball_tracker import OUTLIER_DISTANCE_M, USABLE_HORIZON_S, CameraBallTracker
 from catchthrow.systems.camera import add_camera
 from catchthrow.systems.station import add_station
 
@@ -139,3 +139,84 @@ def test_tracker_publishes_only_after_detections_and_processing_delay(scenario):
     tracker.GetInputPort("fsm").FixValue(ctx, FsmState().enter(Mode.THROW, 0.3))
     sim.AdvanceTo(0.45)
     assert tracker.tracker_state(ctx).frames_seen == seen
+
+
+def _tracker(perception_cfg):
+    tracker = CameraBallTracker(
+        perception_cfg=perception_cfg,
+        ball_radius_m=0.035,
+        step_s=0.001,
+        camera_position_m=perception_cfg.camera_position_m,
+        seed=[0, 0, 1],
+    )
+    sim = Simulator(tracker)
+    ctx = sim.get_mutable_context()
+    tracker.GetInputPort("fsm").FixValue(ctx, FsmState())
+    return tracker, sim, ctx
+
+
+def _show_frame(tracker, sim, ctx, P, k, centre):
+    """Frame k shows the ball at `centre`; advance to just before frame k + 1
+    (the measurement arrives processing_delay_s < one frame later)."""
+    tracker.GetInputPort("point_cloud").FixValue(ctx, _ball_cloud(centre, P.camera_position_m, 0.035))
+    sim.AdvanceTo((k + 1) / P.frame_rate_hz - 0.0005)
+    return tracker.tracker_state(ctx)
+
+
+def test_tracker_withholds_a_noisy_prediction_until_it_is_certain_enough(scenario):
+    """The certainty gate: with enough detections but σ 0.3 s ahead above
+    `usable_position_std_m`, nothing is published; the first delivery that
+    brings σ under it publishes."""
+    P = with_overrides(scenario, perception={"depth_noise_std_m": 0.08}).perception  # a noisy track
+    tracker, sim, ctx = _tracker(P)
+    p0, v0 = _flight()
+    gated, published_at = 0, None
+    for k in range(14):
+        s = _show_frame(tracker, sim, ctx, P, k, ballistics.position_at(p0, v0, k / P.frame_rate_hz))
+        assert len(s.measurements) == k + 1 and s.outliers == 0
+        est = perception.BallisticEstimator(list(s.measurements)).estimate()
+        std = None if est is None else perception.BallisticEstimator.position_std_at(est[3], USABLE_HORIZON_S)
+        usable = len(s.measurements) >= P.min_detections and std <= P.usable_position_std_m
+        if published_at is None:
+            if not usable:
+                assert s.prediction is None, (k, std)
+                assert s.t_first_prediction_s is None
+                gated += len(s.measurements) >= P.min_detections
+                continue
+            published_at = k
+            # Published by the delivery of frame k's measurement, with its covariance.
+            assert s.t_first_prediction_s == pytest.approx(k / P.frame_rate_hz + P.processing_delay_s, abs=1.5e-3)
+            np.testing.assert_allclose(s.prediction.covariance, est[3])
+        assert s.prediction is not None  # and, once published, it stays
+    # The premise: several frames had min_detections but were not yet certain enough.
+    assert gated >= 3
+    assert published_at is not None and published_at >= P.min_detections + 2
+
+
+def test_tracker_rejects_a_wild_measurement_and_keeps_the_estimate(scenario):
+    """One detection OUTLIER_DISTANCE_M or more off the published prediction is
+    counted as an outlier, not added: the estimate does not move; the next good
+    one is used again."""
+    P = scenario.perception
+    tracker, sim, ctx = _tracker(P)
+    p0, v0 = _flight()
+    frame = 1.0 / P.frame_rate_hz
+    for k in range(8):
+        s = _show_frame(tracker, sim, ctx, P, k, ballistics.position_at(p0, v0, k * frame))
+    assert s.prediction is not None and s.outliers == 0 and len(s.measurements) == 8
+    before = s.prediction
+    t_check = np.array([0.3, 0.45, 0.6])
+    # A wild detection (another yellow object, a mis-fit) 0.4 m off the flight.
+    wild = ballistics.position_at(p0, v0, 8 * frame) + np.array([0.0, 0.4, 0.0])
+    assert np.linalg.norm(before.position(8 * frame) - wild) > OUTLIER_DISTANCE_M
+    s = _show_frame(tracker, sim, ctx, P, 8, wild)
+    assert s.frames_detected == 9 and not s.pending  # it was seen and has been delivered
+    assert s.outliers == 1
+    assert len(s.measurements) == 8
+    assert all(np.linalg.norm(m[1] - wild) > OUTLIER_DISTANCE_M for m in s.measurements)
+    np.testing.assert_allclose(s.prediction.position(t_check), before.position(t_check), atol=1e-12)
+    np.testing.assert_allclose(s.prediction.v0_mps, before.v0_mps, atol=1e-12)
+    # The flight goes on: the next good detection is accepted.
+    s = _show_frame(tracker, sim, ctx, P, 9, ballistics.position_at(p0, v0, 9 * frame))
+    assert s.outliers == 1 and len(s.measurements) == 9
+    assert np.linalg.norm(s.prediction.position(0.6) - ballistics.position_at(p0, v0, 0.6)) < 0.03

@@ -448,3 +448,68 @@ def test_replay_renders_in_headless_chromium(source, request, tmp_path):
         with Image.open(screenshot(f"later_{budget_ms}", budget_ms)) as later:
             changed.append(int((np.abs(np.asarray(later.convert("RGB"), dtype=int) - a).max(axis=2) > 40).sum()))
     assert max(changed) > 200, f"the replay did not animate ({changed} px changed)"
+
+
+def _capture_figures(monkeypatch) -> list:
+    """Keep every Figure the plots module saves (still written to disk)."""
+    figures = []
+    save = plots._save
+
+    def keep(fig, out_png):
+        figures.append(fig)
+        return save(fig, out_png)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    return figures
+
+
+def _velocity_lines(ax) -> dict:
+    """{label: (x, y)} of the labelled data lines (not the t_c / t_r markers)."""
+    return {
+        line.get_label(): (np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float))
+        for line in ax.get_lines()
+        if not line.get_label().startswith(("$t_c$", "$t_r$", "_"))
+    }
+
+
+def _assert_panel_shows_ee_velocity(ax, trace):
+    """The panel's v_x, v_y, v_z and |v| lines are the trace's EE velocity, sample for sample."""
+    t, ee = trace["t_s"], np.asarray(trace["ee_v_mps"])
+    lines = _velocity_lines(ax)
+    assert set(lines) == {"$v_x$", "$v_y$", "$v_z$", "$|v|$"}
+    for i, name in enumerate(("$v_x$", "$v_y$", "$v_z$")):
+        x, y = lines[name]
+        np.testing.assert_allclose(x, t)
+        np.testing.assert_allclose(y, ee[:, i], atol=1e-12)
+    x, y = lines["$|v|$"]
+    np.testing.assert_allclose(x, t)
+    np.testing.assert_allclose(y, np.linalg.norm(ee, axis=1), atol=1e-12)
+    assert ax.get_ylabel() == "EE velocity [m/s]"
+
+
+def test_figure5_plots_the_ee_velocity_not_the_balls(trial, tmp_path, monkeypatch):
+    record, trace = trial
+    ee, ball = np.asarray(trace["ee_v_mps"]), np.asarray(trace["ball_v_mps"])
+    # The premise: outside the held interval the two differ clearly, on every axis and in |v|.
+    assert np.all(np.max(np.abs(ee - ball), axis=0) > 0.5)
+    assert np.max(np.abs(np.linalg.norm(ee, axis=1) - np.linalg.norm(ball, axis=1))) > 3.0
+    figures = _capture_figures(monkeypatch)
+    plots.figure5_ee_velocity(record, trace, tmp_path / "f5.png")
+    assert len(figures) == 1
+    (ax,) = figures[0].axes
+    _assert_panel_shows_ee_velocity(ax, trace)
+    # Vertical lines at t_c and t_r.
+    markers = [line for line in ax.get_lines() if line.get_label().startswith(("$t_c$", "$t_r$"))]
+    assert sorted(float(np.asarray(m.get_xdata(), float)[0]) for m in markers) == pytest.approx([T_C, T_R])
+
+
+def test_figure5_side_by_side_plots_each_trials_own_ee_velocity(trial, tmp_path, monkeypatch):
+    record, trace = trial
+    other_record, other_trace = synthetic_trial(caught=False)
+    # Another trial's arm: slower and offset, so neither panel can pass for the other.
+    other_trace = dict(other_trace, ee_v_mps=0.6 * np.asarray(other_trace["ee_v_mps"]) + [0.3, -0.2, 0.25])
+    figures = _capture_figures(monkeypatch)
+    plots.figure5_ee_velocity(record, trace, tmp_path / "f5.png", other=(other_record, other_trace, "other"))
+    left, right = figures[0].axes
+    _assert_panel_shows_ee_velocity(left, trace)
+    _assert_panel_shows_ee_velocity(right, other_trace)

@@ -6,14 +6,19 @@ value is worked out here in the comments, not taken from the code under test.
 
 from __future__ import annotations
 
+import base64
 import json
 import math
 import re
+import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
+from catchthrow.config import dump_scenario, load_scenario
+from catchthrow.reporting import report as report_module
 from catchthrow.reporting import stats
 from catchthrow.reporting.report import compare, representative_record, summarize, write_report
 from catchthrow.runner.experiment import load_records
@@ -295,9 +300,11 @@ def test_report_draws_the_representative_trial_from_a_real_run(tmp_path):
     md = write_report(tmp_path).read_text()
     rep = representative_record(list(records.values()))
     assert rep is not None
-    successes = sorted(s for s, r in records.items() if r["success"])
-    if successes:
-        assert rep["seed"] == successes[0]
+    # Whatever the outcomes, the rule picks one seed, and the section is drawn
+    # for it (every branch of the rule is exercised on hand-made records in
+    # test_representative_record_prefers_a_success_then_a_catch_then_any_trial).
+    assert rep["seed"] == _expected_representative_seed(records.values())
+    assert "## Representative trial" in md
     assert f"Seed {rep['seed']} (" in md
     links = re.findall(r"\]\((representative/[^)]+)\)", md)
     assert "representative/replay.html" in links
@@ -306,6 +313,199 @@ def test_report_draws_the_representative_trial_from_a_real_run(tmp_path):
     for rel in figs:
         assert (tmp_path / rel).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "<html" in (tmp_path / "representative" / "replay.html").read_text()[:2000].lower()
+
+
+def _expected_representative_seed(records) -> int | None:
+    """The rule, restated: lowest-seed success, else lowest-seed catch, else lowest seed (with a trace)."""
+    with_trace = [r for r in records if r.get("trace_path")]
+    for group in ([r for r in with_trace if r["success"]], [r for r in with_trace if r["caught"]], with_trace):
+        if group:
+            return min(r["seed"] for r in group)
+    return None
+
+
+def test_representative_record_prefers_a_success_then_a_catch_then_any_trial():
+    def r(seed, success=False, caught=False, trace=True):
+        return {"seed": seed, "success": success, "caught": caught, "trace_path": f"t{seed}.npz" if trace else None}
+
+    # A success beats lower-seed catches; the lowest success wins; no trace, no pick.
+    assert representative_record([r(1, caught=True), r(5, True, True), r(3, True, True), r(2, True, True, False)])[
+        "seed"
+    ] == 3
+    # No success (e.g. pedestal_2p5, every catch a config_mismatch): the lowest catch.
+    assert representative_record([r(1), r(4, caught=True), r(2, caught=True)])["seed"] == 2
+    # Nothing caught: the lowest seed with a trace.
+    assert representative_record([r(7), r(6, trace=False), r(9)])["seed"] == 7
+    assert representative_record([r(1, trace=False)]) is None and representative_record([]) is None
+
+
+def _fake_trace(n: int = 40, base_height_m: float = 1.2) -> dict:
+    t = np.arange(n) * 1e-3
+    ball = np.column_stack([3.0 - 6.0 * t, np.zeros(n), 2.2 + 2.0 * t - 4.9 * t**2])
+    return {
+        "t_s": t,
+        "q_rad": np.zeros((n, 7)),
+        "qd_radps": np.zeros((n, 7)),
+        "ee_p_m": np.tile([0.5, 0.0, 1.9], (n, 1)),
+        "ee_v_mps": np.zeros((n, 3)),
+        "ball_p_m": ball,
+        "ball_v_mps": np.gradient(ball, t, axis=0),
+        "base_height_m": np.array(base_height_m),
+    }
+
+
+def _write_real_layout_run(run_dir: Path, scenario, records: list[dict], traces: dict[int, dict]) -> Path:
+    """A run directory as run_experiment lays it out (dumped scenario, traces under trials/), by hand."""
+    run_dir.mkdir(parents=True)
+    (run_dir / "scenario.yaml").write_text(dump_scenario(scenario))
+    for seed, trace in traces.items():
+        path = run_dir / "trials" / f"seed_{seed:06d}" / "trace.npz"
+        path.parent.mkdir(parents=True)
+        np.savez_compressed(path, **trace)
+    (run_dir / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    return run_dir
+
+
+@pytest.fixture
+def captured_replays(monkeypatch):
+    """Stand in for the Meshcat replay (no Drake diagram): record which scenario it was handed."""
+    import catchthrow.reporting.replay as replay
+
+    calls = []
+
+    def fake_replay(scenario, trace, out_html, **kw):
+        calls.append(scenario)
+        Path(out_html).write_text("<html>fake replay</html>")
+        return Path(out_html)
+
+    monkeypatch.setattr(replay, "write_replay_html", fake_replay)
+    return calls
+
+
+def test_the_replay_of_a_pedestal_run_gets_the_runs_own_scenario(tmp_path, captured_replays):
+    """The report replays a run in the world it was run in. It once reloaded
+    scenario.yaml as a file of *named* scenarios, which silently gave the
+    default one: a pedestal_2p5 run was replayed on a floor-mounted robot
+    with the wrong target. Every catch of pedestal_2p5 fails as
+    config_mismatch, so the representative trial is a failed one: it is drawn
+    all the same."""
+    scenario = load_scenario(scenario_name="pedestal_2p5", scenario_text="perception: {mode: ground_truth}")
+    target = scenario.target_position_m().tolist()
+    records = [
+        dict(_rec(seed, caught=True, success=False, pre=0.5, reason="config_mismatch"), scenario="pedestal_2p5",
+             target_m=target, trace_path=f"trials/seed_{seed:06d}/trace.npz")
+        for seed in (300, 301)
+    ]
+    run = _write_real_layout_run(tmp_path / "run", scenario, records, {300: _fake_trace(), 301: _fake_trace()})
+    md = write_report(run).read_text()
+
+    (replayed,) = captured_replays
+    assert replayed == scenario  # exactly the run's scenario, not the default nor a partial one
+    assert replayed.name == "pedestal_2p5" and replayed.robot.base_height_m == 1.2
+    assert replayed.target.reference == "base"
+    base = replayed.base_position_m()
+    assert np.hypot(*(replayed.target_position_m()[:2] - base[:2])) == pytest.approx(2.5)
+    assert "# catchthrow report: pedestal_2p5 / uct" in md
+    assert "perception `ground_truth`; success tolerance 41 mm." in md
+    assert "Seed 300 (failed: config_mismatch): the lowest seed" in md
+    assert "Replay: [representative/replay.html](representative/replay.html)." in md
+    figs = re.findall(r"\]\((representative/fig[^)]+\.png)\)", md)
+    assert len(figs) == 5
+    for rel in figs:
+        assert (run / rel).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_run_without_its_scenario_gets_figures_but_no_replay(tmp_path, captured_replays):
+    """Without scenario.yaml the run's world is unknown: no replay of a stand-in world."""
+    scenario = load_scenario(scenario_name="pedestal_2p5")
+    records = [dict(_rec(300, caught=True, success=False, reason="config_mismatch"), trace_path="t.npz")]
+    run = _write_real_layout_run(tmp_path / "run", scenario, records, {})
+    np.savez_compressed(run / "t.npz", **_fake_trace())
+    (run / "scenario.yaml").unlink()
+    md = write_report(run).read_text()
+    assert captured_replays == []
+    assert "tolerance assumed 41 mm" in md
+    assert "Seed 300 (failed: config_mismatch)" in md and "No replay" in md
+    assert len(list((run / "representative").glob("fig*.png"))) == 5
+    assert not (run / "representative" / "replay.html").exists()
+
+
+def test_the_report_reads_a_run_only_through_rundir():
+    """One reader of run directories (runner.rundir.RunDir): no file access of
+    the report's own, no private helper of the runner."""
+    source = Path(report_module.__file__).read_text()
+    for forbidden in ("open(", "read_text(", "read_bytes(", "np.load(", "yaml.", "write_text(", "load_scenario("):
+        assert forbidden not in source, forbidden
+    imports = re.findall(r"^from catchthrow\.runner\S* import \(?([^)]*?)\)?$", source, flags=re.M | re.S)
+    assert imports and not any(name.strip().startswith("_") for group in imports for name in group.split(","))
+
+
+def _meshcat_messages(html: str) -> list[bytes]:
+    """The scene messages a Meshcat static HTML inlines (msgpack, base64)."""
+    return [base64.b64decode(b) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)", html)]
+
+
+def _set_transform_translation(messages: list[bytes], path: bytes) -> np.ndarray:
+    """The translation of the last set_transform of `path` (a 4×4 column-major matrix of float64)."""
+    (msg,) = [m for m in messages if b"set_transform" in m and path in m][-1:]
+    i = msg.index(b"matrix\xdc\x00\x10") + len(b"matrix\xdc\x00\x10")
+    values = [struct.unpack(">d", msg[i + 9 * k + 1 : i + 9 * k + 9])[0] for k in range(16)]
+    return np.array(values[12:15])
+
+
+@pytest.mark.slow
+def test_report_of_a_real_pedestal_run_replays_the_pedestal_and_the_base_referenced_target(tmp_path, monkeypatch):
+    """A real pedestal_2p5 run (2 ground-truth trials) and its report: the
+    replay and the figures of the representative trial show the 1.2 m
+    pedestal and the target 2.5 m from the base — not the default world."""
+    import catchthrow.reporting.plots as plots
+    import catchthrow.reporting.replay as replay
+    from catchthrow.runner.experiment import run_experiment
+
+    scenario = load_scenario(scenario_name="pedestal_2p5", scenario_text="perception: {mode: ground_truth}")
+    run_experiment(scenario, trials=2, base_seed=300, workers=0, out_dir=tmp_path, progress=False)
+    records = load_records(tmp_path)
+
+    replayed, drawn = [], []
+    real_replay, real_figures = replay.write_replay_html, plots.trial_figures
+
+    def spy_replay(scen, trace, out_html, **kw):
+        replayed.append(scen)
+        return real_replay(scen, trace, out_html, **kw)
+
+    def spy_figures(record, trace, out_dir):
+        drawn.append((record, trace))
+        return real_figures(record, trace, out_dir)
+
+    monkeypatch.setattr(replay, "write_replay_html", spy_replay)
+    monkeypatch.setattr(plots, "trial_figures", spy_figures)
+    monkeypatch.setattr(report_module, "trial_figures", spy_figures, raising=False)
+    md = write_report(tmp_path).read_text()
+
+    # The representative section is drawn even when no trial succeeded.
+    expected = _expected_representative_seed(records)
+    assert expected is not None and f"Seed {expected} (" in md and "## Representative trial" in md
+    rep = next(r for r in records if r["seed"] == expected)
+    if not any(r["success"] for r in records):
+        assert f"Seed {expected} (failed: {rep['failure']['reason']})" in md
+
+    # The scenario handed to the replay is the run's own.
+    (scen,) = replayed
+    assert scen == scenario and scen.robot.base_height_m == 1.2
+    target, base = scen.target_position_m(), scen.base_position_m()
+    assert np.hypot(*(target[:2] - base[:2])) == pytest.approx(2.5)
+    # The figures: the trial's trace on the pedestal, its record's target 2.5 m from the base.
+    ((fig_record, fig_trace),) = drawn
+    assert fig_record["seed"] == expected and float(fig_trace["base_height_m"]) == 1.2
+    assert np.hypot(*(np.asarray(fig_record["target_m"])[:2] - base[:2])) == pytest.approx(2.5)
+
+    # The replay HTML itself: a 1.2 m pedestal box under the robot, the target disc where the scenario puts it.
+    html = (tmp_path / "representative" / "replay.html").read_text()
+    messages = _meshcat_messages(html)
+    (pedestal,) = [m for m in messages if b"set_object" in m and b"pedestal_visual" in m]
+    assert b"BoxGeometry" in pedestal and b"depth\xcb" + struct.pack(">d", 1.2) in pedestal
+    assert _set_transform_translation(messages, b"/pedestal_visual") == pytest.approx([0.0, 0.0, 0.6])
+    assert _set_transform_translation(messages, b"/target_visual") == pytest.approx(target + [0.0, 0.0, 0.001])
 
 
 @pytest.mark.slow

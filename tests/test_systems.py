@@ -9,9 +9,9 @@ from catchthrow.config.launcher import nominal_launch
 from catchthrow.planning.catch import BallPrediction, CatchPlan, NoCatch, plan_catch_for, reachable_times
 from catchthrow.planning.design import load_design
 from catchthrow.planning.fsm import Mode
-from catchthrow.planning.throw import throw_speed_ratio_fn
+from catchthrow.planning.throw import ThrowPlan, plan_uct_throw, throw_speed_ratio_fn, uct_trajectory
 from catchthrow.robot import kinematics
-from catchthrow.robot.limits import VELOCITY_LIMIT_RADPS
+from catchthrow.robot.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import FINGER_FORCE_LIMIT_N, GripperController
@@ -157,7 +157,10 @@ def test_a_prediction_that_comes_too_late_is_perception_latency(scenario, design
     assert "of rated joint speed" in rushed.message
 
 
-def test_planner_fails_a_ball_that_leaves_the_hand_as_grasp_slip(scenario, design):
+def test_slip_is_not_decided_again_by_the_planner(scenario, design):
+    """Slip is decided once, by the monitor's grip check (sim/kinematic_ball.py,
+    tested in test_kinematic_ball.py and test_trial.py): a ball seen away from
+    the hand during THROW does not make the planner fail on its own."""
     q_c, qd_c = _throwable_catch_state(scenario, design)
     planner, sim, ctx = _confirm(scenario, design, q_c, qd_c)
     assert planner.fsm(ctx).mode == Mode.THROW
@@ -165,8 +168,7 @@ def test_planner_fails_a_ball_that_leaves_the_hand_as_grasp_slip(scenario, desig
     planner.GetInputPort("ball_state").FixValue(ctx, _ball_state(p_held + [0, 0, -0.2], [0, 0, -2]))
     sim.AdvanceTo(0.02)
     fsm = planner.fsm(ctx)
-    assert fsm.mode == Mode.FAILED and fsm.failure == "grasp_slip"
-    assert "200 mm from the held position" in fsm.failure_message
+    assert fsm.mode == Mode.THROW and fsm.failure is None
 
 
 def test_planner_fails_a_missed_ball(scenario, design):
@@ -213,18 +215,33 @@ def test_planner_confirms_grasp_and_throws_without_a_gap(scenario, design):
     assert planner.GetOutputPort("desired_width").Eval(ctx)[0] == pytest.approx(scenario.gripper.open_width_m)
 
 
+def _violation_kinds(q_c, qd_c, fixed):
+    """The limit kinds the uct throw from (q_c, q̇_c) breaks, with q̇_c and from rest."""
+    limits = (POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+    moving = uct_trajectory("cubic", 0.0, q_c, qd_c, fixed).limit_violations(*limits)
+    at_rest = uct_trajectory("cubic", 0.0, q_c, np.zeros(7), fixed).limit_violations(*limits)
+    return {v.kind for v in moving}, {v.kind for v in at_rest}
+
+
 def test_planner_rejects_a_throw_pushed_over_speed_by_the_catch_velocity(scenario, design):
+    """Table 5: the catch velocity, not the configuration, breaks the rated speed."""
     q_c, _ = design.catch_states[0]
-    q_r = np.asarray(design.fixed_release.release.q_r_rad)
+    fixed = design.fixed_release
+    q_r = np.asarray(fixed.release.q_r_rad)
     qd_c = np.zeros(7)
     # Fast the wrong way on the joint with the largest travel: feasible from rest, not from here.
     j = int(np.argmax(np.abs(q_r - q_c) / VELOCITY_LIMIT_RADPS))
     qd_c[j] = -np.sign(q_r[j] - q_c[j]) * 0.95 * VELOCITY_LIMIT_RADPS[j]
+    moving, at_rest = _violation_kinds(q_c, qd_c, fixed)
+    assert moving == {"velocity"} and at_rest == set()  # the premise: only q̇_c is to blame
+    assert isinstance(plan_uct_throw("cubic", 0.0, q_c, np.zeros(7), fixed), ThrowPlan)
     planner, sim, ctx = _confirm(scenario, design, q_c, qd_c)
     fsm = planner.fsm(ctx)
     assert fsm.mode == Mode.FAILED
-    assert fsm.failure in ("joint_velocity_limit", "config_mismatch")
-    assert "exceeds" in fsm.failure_message
+    assert fsm.failure == "joint_velocity_limit", fsm.failure_message
+    assert f"joint {j + 1} velocity" in fsm.failure_message and "exceeds" in fsm.failure_message
+    assert fsm.throw is None
+    assert planner.GetOutputPort("desired_width").Eval(ctx)[0] == scenario.gripper.open_width_m
 
 
 def test_planner_rejects_an_unreachable_release_configuration(scenario, design):
@@ -234,3 +251,70 @@ def test_planner_rejects_an_unreachable_release_configuration(scenario, design):
     planner, sim, ctx = _confirm(scenario, design, q_c, np.zeros(7))
     fsm = planner.fsm(ctx)
     assert fsm.mode == Mode.FAILED and fsm.failure == "config_mismatch"
+
+
+def test_planner_rejects_a_configuration_gap_too_wide_to_cross_as_config_mismatch(scenario, design):
+    """Table 5: within every position limit, but even from rest the 2.5 rad of
+    joint 1 to q_r cannot be covered in Δt_r at rated speed; a modest q̇_c is
+    not to blame."""
+    fixed = design.fixed_release
+    q_r = np.asarray(fixed.release.q_r_rad)
+    _, qd_design = design.catch_states[0]
+    q_c = q_r.copy()
+    q_c[0] = q_r[0] - 2.5
+    qd_c = 0.3 * np.asarray(qd_design)
+    qd_c[0] = 0.0
+    assert np.all(np.abs(q_c) < POSITION_LIMIT_RAD)
+    moving, at_rest = _violation_kinds(q_c, qd_c, fixed)
+    assert moving == {"velocity"} and at_rest == {"velocity"}  # the premise: the gap, not a position limit
+    planner, sim, ctx = _confirm(scenario, design, q_c, qd_c)
+    fsm = planner.fsm(ctx)
+    assert fsm.mode == Mode.FAILED
+    assert fsm.failure == "config_mismatch", fsm.failure_message
+    assert "joint 1 velocity" in fsm.failure_message and "exceeds" in fsm.failure_message
+
+
+def test_planner_rejects_a_throw_that_leaves_a_position_limit_as_config_mismatch(scenario, design):
+    """Table 5: joint 6 caught 0.02 rad inside its limit and still moving out at
+    0.9 × rated speed overshoots the limit before it can turn; from rest the same
+    throw is feasible, so only the position check makes this config_mismatch."""
+    fixed = design.fixed_release
+    q_c = np.array(design.catch_states[0][0], float)
+    q_c[5] = -(POSITION_LIMIT_RAD[5] - 0.02)
+    qd_c = np.zeros(7)
+    qd_c[5] = -0.9 * VELOCITY_LIMIT_RADPS[5]
+    moving, at_rest = _violation_kinds(q_c, qd_c, fixed)
+    assert "position" in moving and at_rest == set()
+    planner, sim, ctx = _confirm(scenario, design, q_c, qd_c)
+    fsm = planner.fsm(ctx)
+    assert fsm.mode == Mode.FAILED
+    assert fsm.failure == "config_mismatch", fsm.failure_message
+
+
+def test_planner_throws_from_the_measured_state_not_the_planned_intercept(scenario, design):
+    """At confirmation the throw starts from the MEASURED (q_c, q̇_c) (the
+    `iiwa_state` input), not from the catch plan's intercept state."""
+    q_meas, qd_meas = _throwable_catch_state(scenario, design)
+    q_meas, qd_meas = np.asarray(q_meas, float), np.asarray(qd_meas, float)
+    # The plan expected the arm elsewhere and moving otherwise (tracking error).
+    q_plan = q_meas + np.array([0.04, -0.03, 0.05, 0.03, -0.04, 0.03, 0.05])
+    qd_plan = 0.5 * qd_meas + 0.05
+    planner, sim, ctx = _planner(scenario, design)
+    p_meas = kinematics.point_position(q_meas) + scenario.base_position_m()
+    p_plan = kinematics.point_position(q_plan) + scenario.base_position_m()
+    assert np.linalg.norm(p_plan - p_meas) > 0.01  # the two gripper points differ
+    ball = p_meas + [0.03, 0, 0]  # within ε_c of the measured gripper point
+    assert np.linalg.norm(ball - p_meas) < scenario.catch.epsilon_c_m
+    _fix(planner, ctx, prediction=BallPrediction(0, ball, np.zeros(3)), plan=_a_plan(q_plan, qd_plan), q=q_meas,
+         qd=qd_meas, ball_p=ball)
+    sim.AdvanceTo(0.01)
+    fsm = planner.fsm(ctx)
+    assert fsm.mode == Mode.THROW, (fsm.failure, fsm.failure_message)
+    np.testing.assert_allclose(fsm.q_c, q_meas, atol=1e-12)
+    np.testing.assert_allclose(fsm.qd_c, qd_meas, atol=1e-12)
+    t_c = fsm.t_c_s
+    traj = fsm.throw.trajectory
+    assert traj.start_time_s == pytest.approx(t_c)
+    np.testing.assert_allclose(traj.position(t_c), q_meas, atol=1e-12)
+    np.testing.assert_allclose(traj.velocity(t_c), qd_meas, atol=1e-12)
+    np.testing.assert_allclose(fsm.throw.qd_start_radps, qd_meas, atol=1e-12)

@@ -4,8 +4,11 @@ import numpy as np
 import pytest
 
 from catchthrow.config import load_scenario, with_overrides
+from catchthrow.planning.failure import FailureReason
 from catchthrow.robot import kinematics
 from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.sim.record import FailureRecord
+from catchthrow.sim.trace import c1_joint_velocity_jump_radps
 from catchthrow.sim.trial import classify_outcome, landing_from_release, run_trial
 
 SPEC_FIELDS = [
@@ -60,7 +63,7 @@ def test_the_trace_respects_rated_limits_and_is_c1(trial_ok):
     assert np.all(np.abs(trace["qd_radps"]) <= VELOCITY_LIMIT_RADPS * (1 + 1e-9))
     assert np.all(np.abs(trace["q_rad"]) <= POSITION_LIMIT_RAD)
     assert rec["max_joint_speed_ratio"] <= 1.0
-    assert rec["c1_joint_velocity_jump"] < 1e-6
+    _assert_c1_on_the_trace(rec, trace)
     assert rec["transition_latency_s"] < 0.005
     # The measured velocity at t_c is not zero: the throw starts moving (q̇_c ≠ 0).
     assert np.linalg.norm(rec["qd_c"]) > 0.05
@@ -93,7 +96,9 @@ def test_the_trial_command_on_seed_300_writes_a_successful_record_figures_replay
     assert len(pngs) >= 5 and all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
     assert "<html" in (out / "replay.html").read_text()[:2000].lower()
     dot = (out / "diagram.dot").read_text()
-    for name in ("plant", "scene_graph", "ball_trajectory_predictor", "grasp_selector", "motion_planner", "inverse_dynamics_controller"):
+    systems = ("plant", "scene_graph", "ball_trajectory_predictor", "grasp_selector", "motion_planner",
+               "inverse_dynamics_controller")
+    for name in systems:
         assert name in dot, name
 
 
@@ -104,7 +109,7 @@ def test_seed_300_with_ground_truth_is_caught_and_lands_on_target(default_scenar
     assert rec["perception"] == "ground_truth"
     assert rec["success"], rec["failure"]
     assert rec["landing_error_m"] <= 0.041
-    assert rec["max_joint_speed_ratio"] <= 1.0 and rec["c1_joint_velocity_jump"] < 1e-6
+    assert rec["max_joint_speed_ratio"] <= 1.0 and rec["c1_joint_velocity_jump"] < C1_RESOLUTION_RADPS
     z = default_scenario.target.height_m + default_scenario.ball.radius_m
     np.testing.assert_allclose(landing_from_release(rec, z), rec["landing"]["point_m"], atol=1e-3)
 
@@ -118,19 +123,28 @@ def test_same_seed_same_record(default_scenario, trial_ok):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [301, 304])
-def test_other_seeds_end_in_a_classified_state(default_scenario, seed):
-    rec = run_trial(default_scenario, seed).record
+@pytest.mark.parametrize(
+    ("seed", "perception", "reason"),
+    [
+        (301, "camera", None),
+        (304, "camera", None),
+        # Seen too late by the camera to reach any intercept in time.
+        (309, "camera", FailureReason.PERCEPTION_LATENCY),
+        # Seen in time, caught, but its catch state is too far from q_r to throw from.
+        (309, "ground_truth", FailureReason.CONFIG_MISMATCH),
+    ],
+)
+def test_other_seeds_end_in_their_classified_state(default_scenario, seed, perception, reason):
+    rec = run_trial(with_overrides(default_scenario, perception={"mode": perception}), seed).record
     assert rec["fsm"], "the FSM must have left IDLE"
-    if rec["success"]:
+    if reason is None:
+        assert rec["success"], rec["failure"]
         assert rec["failure"] is None and rec["landing_error_m"] <= 0.041
     else:
-        assert rec["failure"]["reason"] in (
-            "perception_latency", "workspace_boundary", "config_mismatch", "joint_velocity_limit",
-            "grasp_slip", "landing_error", "sim_error",
-        )
+        assert not rec["success"]
+        assert rec["failure"]["reason"] == reason, rec["failure"]
         assert rec["failure"]["message"]
-        assert rec["fsm"][-1]["state"] == "FAILED" or rec["failure"]["reason"] == "landing_error"
+        assert rec["fsm"][-1]["state"] == "FAILED"
 
 
 @pytest.mark.slow
@@ -139,9 +153,17 @@ def test_a_grip_too_weak_to_carry_the_ball_is_grasp_slip(default_scenario, trial
     needed_n = trial_ok.record["peak_grip_force_n"]
     mu = default_scenario.gripper.friction_coefficient
     weak = with_overrides(default_scenario, gripper={"grip_force_n": 0.4 * needed_n / (2 * mu)})
-    rec = run_trial(weak, SUCCESS_SEED).record
+    result = run_trial(weak, SUCCESS_SEED)
+    rec, trace = result.record, result.trace
     assert rec["failure"]["reason"] == "grasp_slip", rec["failure"]
-    assert [f["state"] for f in rec["fsm"]][-1] == "FAILED"
+    # The message gives the measured force against the grip's capacity 2 μ F_grip.
+    capacity_n = 2 * mu * weak.gripper.grip_force_n
+    assert f"2μF_grip = {capacity_n:.2f} N" in rec["failure"]["message"], rec["failure"]["message"]
+    # The monitor alone decides the slip: the FSM log is the planner's own
+    # (no FAILED entry made up for it), and the simulation ends at the slip.
+    assert [f["state"] for f in rec["fsm"]] == ["PRE_GRASP", "GRASP_SUCCESS", "THROW"]
+    assert rec["t_c_s"] < trace["t_s"][-1] < rec["t_c_s"] + default_scenario.throw.release_offset_s
+    assert rec["peak_grip_force_n"] > capacity_n
     assert not rec["caught"] and not rec["success"] and rec["release"] is None
 
 
@@ -156,12 +178,72 @@ def test_a_trial_that_never_ends_is_a_sim_error(default_scenario):
 def test_outcome_classification_order():
     kw = {"tolerance_m": 0.041, "max_time_s": 4.0}
     assert classify_outcome(None, None, 0.01, **kw) is None
-    assert classify_outcome(None, None, 0.05, **kw)["reason"] == "landing_error"
-    assert "50.0 mm from the target" in classify_outcome(None, None, 0.05, **kw)["message"]
-    assert classify_outcome(None, None, None, **kw)["reason"] == "sim_error"
-    slip = {"reason": "grasp_slip", "message": "m"}
+    assert classify_outcome(None, None, 0.05, **kw).reason == "landing_error"
+    assert "50.0 mm from the target" in classify_outcome(None, None, 0.05, **kw).message
+    assert classify_outcome(None, None, None, **kw).reason == "sim_error"
+    slip = FailureRecord(FailureReason.GRASP_SLIP, "m")
     assert classify_outcome(slip, None, None, **kw) is slip
-    assert classify_outcome(slip, "RuntimeError: boom", None, **kw) == {"reason": "sim_error", "message": "RuntimeError: boom"}
+    boom = classify_outcome(slip, "RuntimeError: boom", None, **kw).to_json_dict()
+    assert boom == {"reason": "sim_error", "message": "RuntimeError: boom"}
+
+
+# --- C¹ at t_c, measured on the trace ---------------------------------------
+
+# The metric's resolution on a C¹ transition: linear extrapolation of q̇ from
+# the two samples after t_c is off by |q⃛| h² (~1e-4 rad/s for these throws at
+# h = 1 ms), far below any real velocity step (a rated speed is ~1.5 rad/s).
+C1_RESOLUTION_RADPS = 1e-3
+
+
+def _assert_c1_on_the_trace(rec, trace):
+    """The record's C¹ jump is max_j |q̇⁺ − q̇⁻| read off the trace at t_c, and
+    within the extrapolation's own error (the trace's second difference of q̇)."""
+    t, qd = trace["t_s"], trace["qd_radps"]
+    i = int(np.flatnonzero(np.abs(t - rec["t_c_s"]) < 1e-9)[0])
+    np.testing.assert_allclose(qd[i], rec["qd_c"], atol=1e-12)  # q̇(t_c⁻): the measured state at t_c
+    slope = (qd[i + 2] - qd[i + 1]) / (t[i + 2] - t[i + 1])
+    qd_plus = qd[i + 1] + slope * (t[i] - t[i + 1])
+    assert rec["c1_joint_velocity_jump"] == pytest.approx(float(np.max(np.abs(qd_plus - qd[i]))), rel=1e-9, abs=1e-15)
+    second_difference = np.max(np.abs(qd[i + 3] - 2 * qd[i + 2] + qd[i + 1]))
+    assert rec["c1_joint_velocity_jump"] <= 1.5 * second_difference + 1e-9
+    assert rec["c1_joint_velocity_jump"] < C1_RESOLUTION_RADPS
+
+
+def _velocity_trace(step_radps, t_c_s=0.3, h_s=1e-3):
+    """A 7-joint trace, quadratic in time (C¹ and smooth), with `step_radps`
+    added to every sample after t_c."""
+    t = np.arange(0.0, 0.6, h_s)
+    base = np.stack([0.2 * j + 1.5 * t - 4.0 * t**2 for j in range(7)], axis=1)
+    qd = base + np.where(t > t_c_s + 1e-12, 1.0, 0.0)[:, None] * np.asarray(step_radps)
+    return t, qd
+
+
+def test_c1_jump_of_a_velocity_step_at_t_c_is_that_step():
+    step = np.array([0.0, 0.3, -0.7, 0.0, 0.1, 0.0, 0.05])
+    t, qd = _velocity_trace(step)
+    t_c = t[300]
+    jump = c1_joint_velocity_jump_radps(t, qd, t_c)
+    # The step, up to the extrapolation error of the smooth part, 8 h² = 8e-6 rad/s.
+    assert jump == pytest.approx(0.7, abs=1e-5)
+
+
+def test_c1_jump_of_a_smooth_trace_is_zero_to_the_extrapolation_error():
+    t, qd = _velocity_trace(np.zeros(7))
+    jump = c1_joint_velocity_jump_radps(t, qd, t[300])
+    assert jump == pytest.approx(8.0 * 1e-6, rel=1e-6)  # |q⃛| h² with q⃛ = −8 rad/s³
+    assert jump < 1e-5
+    # No sample at t_c, or nothing after it: nothing to measure.
+    assert c1_joint_velocity_jump_radps(t, qd, t[300] + 4e-4) is None
+    assert c1_joint_velocity_jump_radps(t, qd, t[-2]) is None
+
+
+@pytest.mark.slow
+def test_c1_jump_of_a_real_trial_is_read_off_its_trace(trial_ok):
+    rec, trace = trial_ok.record, trial_ok.trace
+    _assert_c1_on_the_trace(rec, trace)
+    # Not zero by construction: the trace after t_c is the written throw, the
+    # sample at t_c the state the planner measured.
+    assert rec["c1_joint_velocity_jump"] > 0.0
 
 
 @pytest.fixture(scope="module")

@@ -100,7 +100,14 @@ def cmd_trial(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise BadInput(f"--out: {out} exists and is not a directory")
-    record = write_trial(scenario, args.seed, out, html=args.html, graphviz=args.graphviz)
+    result = write_trial(scenario, args.seed, out, graphviz=args.graphviz)
+    try:
+        from catchthrow.reporting.report import draw_trial
+    except ImportError:  # plotting not installed in a minimal build
+        draw_trial = None
+    if draw_trial is not None:
+        draw_trial(out, scenario, result.record, result.trace, replay=args.html)
+    record = result.record
     status = "success" if record["success"] else f"failed ({record['failure']['reason']}: {record['failure']['message']})"
     print(f"trial seed {args.seed} on {scenario.name}: {status}")
     if record.get("landing_error_m") is not None:
@@ -132,14 +139,18 @@ def cmd_experiment(args) -> int:
 
 def cmd_report(args) -> int:
     from catchthrow.reporting.report import write_report
+    from catchthrow.runner.rundir import RunDir, RunDirError
 
     run = Path(args.run_dir)
-    if not (run / "trials.jsonl").is_file():
+    if not RunDir(run).has_records():
         raise BadInput(f"run_dir: {run} has no trials.jsonl")
     for other in args.vs or []:
-        if not (Path(other) / "trials.jsonl").is_file():
+        if not RunDir(other).has_records():
             raise BadInput(f"--vs: {other} has no trials.jsonl")
-    path = write_report(run, vs=[Path(v) for v in args.vs] if args.vs else None)
+    try:
+        path = write_report(run, vs=[Path(v) for v in args.vs] if args.vs else None)
+    except RunDirError as e:
+        raise BadInput(str(e).splitlines()[0]) from None
     print(f"wrote {path}")
     return 0
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.hermite import CubicHermiteTrajectory
 from catchthrow.planning.prediction import BallPrediction
 from catchthrow.robot.ik import min_norm_joint_velocity, solve_catch_ik
@@ -52,7 +53,7 @@ class CatchPlan:
 
 @dataclass(frozen=True)
 class NoCatch:
-    reason: str  # "workspace_boundary" or "perception_latency"
+    reason: FailureReason  # WORKSPACE_BOUNDARY or PERCEPTION_LATENCY
     message: str
 
 
@@ -169,19 +170,19 @@ def plan_catch(
     base_m = np.asarray(base_m, float)
     in_zone = reachable_times(prediction, base_m, t_now_s, t_now_s + horizon_s)
     if in_zone.size == 0:
-        return NoCatch("workspace_boundary", "the predicted ball path never enters the catch zone")
+        return NoCatch(FailureReason.WORKSPACE_BOUNDARY, "the predicted ball path never enters the catch zone")
     t_lo = max(in_zone[0], t_now_s + min_lead_s)
     t_hi = in_zone[-1]
     if t_lo > t_hi:
         return NoCatch(
-            "perception_latency",
+            FailureReason.PERCEPTION_LATENCY,
             f"the ball leaves the catch zone at t = {t_hi:.3f} s, before the earliest reachable intercept "
             f"t = {t_lo:.3f} s (planning at t = {t_now_s:.3f} s)",
         )
     candidates = np.linspace(t_lo, t_hi, intercept_samples)
     best: CatchPlan | None = None
     best_score = np.inf
-    worst_reason = "workspace_boundary"
+    worst_reason = FailureReason.WORKSPACE_BOUNDARY
     tilts_rad = np.deg2rad(np.asarray(approach_tilts_deg, float))
     prev_q = [np.asarray(q_ready_rad, float)] * len(tilts_rad)  # warm start per tilt
     shoulder_m = np.array([0.0, 0.0, SHOULDER_HEIGHT_M])
@@ -207,7 +208,7 @@ def plan_catch(
             traj = catch_motion(t_now_s, q_now_rad, qd_now_radps, t_i, ik.q_rad, qd_i, ramp_fraction)
             violations = traj.limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS)
             if violations:
-                worst_reason = "perception_latency"  # reachable in space, not in time
+                worst_reason = FailureReason.PERCEPTION_LATENCY  # reachable in space, not in time
                 continue
             ratio = traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
             score = ratio + 0.05 * float(np.linalg.norm((ik.q_rad - q_ready_rad) / VELOCITY_LIMIT_RADPS))
@@ -228,13 +229,15 @@ def plan_catch(
                     approach_tilt_deg=float(np.rad2deg(tilt_rad)),
                 )
     if best is None:
-        if worst_reason == "perception_latency":
+        if worst_reason == FailureReason.PERCEPTION_LATENCY:
             return NoCatch(
-                "perception_latency",
+                FailureReason.PERCEPTION_LATENCY,
                 f"every intercept in the catch zone needs more than {speed_fraction_max:.0%} of rated joint "
                 f"speed from the state at t = {t_now_s:.3f} s",
             )
-        return NoCatch("workspace_boundary", "no intercept on the predicted path has an IK solution in the limits")
+        return NoCatch(
+            FailureReason.WORKSPACE_BOUNDARY, "no intercept on the predicted path has an IK solution in the limits"
+        )
     return best
 
 

@@ -2,11 +2,13 @@
 states and the fixed release state, computed once per scenario and cached.
 
 Pure math (no Drake systems); the cache is a JSON file keyed by a hash of
-every scenario value the design depends on and of the code that computes it.
+every scenario value the design depends on (`design_input_values`: all but
+`NOT_DESIGN_INPUTS`) and of the code that computes it.
 """
 
 from __future__ import annotations
 
+import dataclasses as dc
 import functools
 import hashlib
 import importlib.util
@@ -19,6 +21,7 @@ import numpy as np
 
 from catchthrow.config import Scenario, dump_scenario
 from catchthrow.config.launcher import draw_launch, nominal_launch
+from catchthrow.files import atomic_write
 from catchthrow.planning import catch as catch_planner
 from catchthrow.planning.prediction import BallPrediction
 from catchthrow.planning.release import FixedRelease, plan_fixed_release
@@ -40,7 +43,7 @@ class ThrowDesign:
 
 # The modules whose code decides the design: any edit to them invalidates the cache.
 _DESIGN_MODULES = (
-    "catchthrow.physics", "catchthrow.config.launcher",
+    "catchthrow.physics", "catchthrow.config.launcher", "catchthrow.config.schema",  # schema: the derived geometry
     "catchthrow.robot.ik", "catchthrow.robot.kinematics", "catchthrow.robot.limits",
     "catchthrow.planning.ballistics", "catchthrow.planning.catch", "catchthrow.planning.design",
     "catchthrow.planning.hermite", "catchthrow.planning.prediction", "catchthrow.planning.release",
@@ -56,19 +59,73 @@ def _code_fingerprint() -> str:
     return h.hexdigest()[:16]
 
 
-def _design_inputs(scenario: Scenario) -> str:
-    keep = {
-        "version": DESIGN_VERSION,
-        "code": _code_fingerprint(),
-        "robot": scenario.robot,
-        "launcher": scenario.launcher,
-        "target": scenario.target,
-        "catch": scenario.catch,
-        "throw": (scenario.throw.release_offset_s, scenario.throw.final_offset_s, scenario.throw.release_speed_fraction_max),
-        "perception_delay_s": scenario.perception.delay_s,
-        "seed": scenario.random_seed,
+# Scenario values `compute_design` never reads: changing one reuses the cached
+# design (a sweep over, say, perception noise or the grip force computes the
+# design once). Everything else a scenario holds is in the key, so a setting
+# added later invalidates the cache until someone lists it here;
+# tests/test_settings_reach.py runs the design on a scenario that records
+# every value read and checks that none of these is among them. An entry is
+# a section ("gripper": all of it) or "section.field".
+NOT_DESIGN_INPUTS = frozenset(
+    {
+        "name",
+        "ball.mass_kg",  # the design flies the ball by eq. (11): only its radius (the landing aim) enters
+        "ball.restitution",
+        "target.tolerance_m",  # the design aims at the centre; the tolerance only judges a trial
+        "gripper",
+        "catch.epsilon_c_m",  # grasp confirmation, replanning and commit happen in the trial only
+        "catch.replan_period_s",
+        "catch.commit_before_intercept_s",
+        "throw.planner",  # the design is the uct one; `sequential` throws to the same release state
+        "throw.sequential_rest_s",
+        "perception.mode",  # the design plans from the launch state seen `perception.delay_s` late
+        "perception.camera_position_m",
+        "perception.camera_look_at_m",
+        "perception.width_px",
+        "perception.height_px",
+        "perception.fov_y_deg",
+        "perception.frame_rate_hz",
+        "perception.processing_delay_s",
+        "perception.depth_noise_std_m",
+        "perception.min_detections",
+        "perception.usable_position_std_m",
+        "controller",
+        "simulation",
     }
+)
+
+
+def scenario_values(scenario: Scenario) -> dict[str, object]:
+    """Every leaf value of a scenario by dotted path ("ball.radius_m",
+    "random_seed"), in declaration order."""
+    out = {}
+    for f in dc.fields(scenario):
+        value = getattr(scenario, f.name)
+        if dc.is_dataclass(value):
+            for g in dc.fields(value):
+                out[f"{f.name}.{g.name}"] = getattr(value, g.name)
+        else:
+            out[f.name] = value
+    return out
+
+
+def design_input_values(scenario: Scenario) -> dict[str, object]:
+    """The scenario values the design depends on: all but `NOT_DESIGN_INPUTS`."""
+    return {
+        path: value
+        for path, value in scenario_values(scenario).items()
+        if path not in NOT_DESIGN_INPUTS and path.split(".")[0] not in NOT_DESIGN_INPUTS
+    }
+
+
+def _design_inputs(scenario: Scenario) -> str:
+    keep = {"version": DESIGN_VERSION, "code": _code_fingerprint(), **design_input_values(scenario)}
     return repr(keep)
+
+
+def design_key(scenario: Scenario) -> str:
+    """The design cache key: a hash of the design's inputs and code."""
+    return hashlib.sha256(_design_inputs(scenario).encode()).hexdigest()[:16]
 
 
 def cache_dir() -> Path:
@@ -135,8 +192,7 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
 
 def load_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
     """The design for this scenario, from the cache when it is there."""
-    key = hashlib.sha256(_design_inputs(scenario).encode()).hexdigest()[:16]
-    path = cache_dir() / f"throw_design_{key}.json"
+    path = cache_dir() / f"throw_design_{design_key(scenario)}.json"
     if use_cache and path.is_file():
         d = json.loads(path.read_text())
         return ThrowDesign(
@@ -146,9 +202,8 @@ def load_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
         )
     design = compute_design(scenario)
     if use_cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(
+        atomic_write(  # concurrent workers never see half a file
+            path,
             json.dumps(
                 {
                     "scenario": dump_scenario(scenario),
@@ -156,7 +211,6 @@ def load_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
                     "fixed_release": None if design.fixed_release is None else design.fixed_release.to_dict(),
                     "catch_states": [(a.tolist(), b.tolist()) for a, b in design.catch_states],
                 }
-            )
+            ),
         )
-        os.replace(tmp, path)  # atomic: concurrent workers never see half a file
     return design

@@ -14,6 +14,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from catchthrow.planning.catch import CatchPlan
+from catchthrow.planning.failure import FailureReason
+from catchthrow.planning.throw import ThrowPlan
+
 
 class Mode(enum.Enum):
     IDLE = "IDLE"
@@ -25,29 +29,24 @@ class Mode(enum.Enum):
     FAILED = "FAILED"
 
 
-FAILURE_REASONS = (
-    "perception_latency",
-    "workspace_boundary",
-    "config_mismatch",
-    "joint_velocity_limit",
-    "grasp_slip",
-    "landing_error",
-    "sim_error",
-)
+# Every reason a trial can fail for (SPEC §5). The FSM itself fails with the
+# planning ones; the trial adds `grasp_slip` (measured by the monitor),
+# `landing_error` and `sim_error`.
+FAILURE_REASONS = tuple(FailureReason)
 
 
 @dataclass(frozen=True)
 class FsmState:
     mode: Mode = Mode.IDLE
-    log: tuple = ()  # ((mode name, t_s), ...)
+    log: tuple[tuple[str, float], ...] = ()  # ((mode name, t_s), ...)
     t_detect_s: float | None = None
     t_c_s: float | None = None
     q_c: np.ndarray | None = None
     qd_c: np.ndarray | None = None
     transition_latency_s: float | None = None
-    throw: object | None = None  # ThrowPlan
-    catch_plan: object | None = None  # the CatchPlan in force at t_c
-    failure: str | None = None
+    throw: ThrowPlan | None = None
+    catch_plan: CatchPlan | None = None  # the catch plan in force at t_c
+    failure: FailureReason | None = None
     failure_message: str | None = None
     closest_approach_m: float = field(default=float("inf"))
 
@@ -61,6 +60,6 @@ class FsmState:
     def enter(self, mode: Mode, t_s: float, **changes) -> "FsmState":
         return replace(self, mode=mode, log=self.log + ((mode.value, float(t_s)),), **changes)
 
-    def fail(self, t_s: float, reason: str, message: str) -> "FsmState":
-        assert reason in FAILURE_REASONS, reason
-        return self.enter(Mode.FAILED, t_s, failure=reason, failure_message=message)
+    def fail(self, t_s: float, reason: FailureReason, message: str) -> "FsmState":
+        # FailureReason(...) raises on anything that is not one of the seven.
+        return self.enter(Mode.FAILED, t_s, failure=FailureReason(reason), failure_message=message)

@@ -232,6 +232,7 @@ class QuinticHermiteTrajectory(_PiecewisePolynomial):
 
 
 TRAJECTORY_ORDERS = {"cubic": CubicHermiteTrajectory, "quintic": QuinticHermiteTrajectory}
+HermiteTrajectory = CubicHermiteTrajectory | QuinticHermiteTrajectory  # either order
 
 
 def make_trajectory(order: str, times_s, positions_rad, velocities_radps):

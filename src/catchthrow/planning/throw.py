@@ -22,30 +22,39 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from catchthrow.planning.hermite import TRAJECTORY_ORDERS, LimitViolation
+from catchthrow.planning.failure import FailureReason
+from catchthrow.planning.hermite import (
+    TRAJECTORY_ORDERS,
+    HermiteTrajectory,
+    LimitViolation,
+)
 from catchthrow.planning.release import FixedRelease, final_state, throw_trajectory
 from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
+if TYPE_CHECKING:  # design.py imports this module (throw_speed_ratio_fn): a type-only import breaks the cycle
+    from catchthrow.planning.design import ThrowDesign
 
+# The throw segment is one of the two Hermite orders of `throw.order`.
 @dataclass(frozen=True)
 class ThrowPlan:
-    trajectory: object  # a hermite trajectory
+    trajectory: HermiteTrajectory
     t_start_s: float  # where the throwing segment begins (t_c for uct)
     t_release_s: float
     q_r_rad: np.ndarray
     qd_r_radps: np.ndarray
     qd_start_radps: np.ndarray  # q̇_s for γ
-    phases: list  # [(name, t_start_s, t_end_s)]
+    phases: list[tuple[str, float, float]]  # [(name, t_start_s, t_end_s)]
 
 
 @dataclass(frozen=True)
 class ThrowRejected:
-    reason: str
+    reason: FailureReason
     message: str
-    violations: list
+    violations: list[LimitViolation]
 
 
 def _describe(violations: list[LimitViolation]) -> str:
@@ -68,13 +77,13 @@ def uct_trajectory(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease):
     )
 
 
-def classify_violations(order: str, t_c, q_c, fixed: FixedRelease, violations) -> str:
+def classify_violations(order: str, t_c, q_c, fixed: FixedRelease, violations) -> FailureReason:
     if any(v.kind == "position" for v in violations):
-        return "config_mismatch"
+        return FailureReason.CONFIG_MISMATCH
     from_rest = uct_trajectory(order, t_c, q_c, np.zeros(7), fixed)
     if from_rest.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS):
-        return "config_mismatch"
-    return "joint_velocity_limit"
+        return FailureReason.CONFIG_MISMATCH
+    return FailureReason.JOINT_VELOCITY_LIMIT
 
 
 def plan_uct_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease) -> ThrowPlan | ThrowRejected:
@@ -146,7 +155,7 @@ def plan_sequential_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelea
     violations = traj.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
     if violations:
         # From rest there is no catch velocity to blame: the gap to q_r is the cause.
-        return ThrowRejected("config_mismatch", _describe(violations), violations)
+        return ThrowRejected(FailureReason.CONFIG_MISMATCH, _describe(violations), violations)
     t_r = t_throw + fixed.release_offset_s
     return ThrowPlan(
         trajectory=traj,
@@ -159,10 +168,10 @@ def plan_sequential_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelea
     )
 
 
-def plan_throw(scenario, design, t_c_s: float, q_c, qd_c) -> ThrowPlan | ThrowRejected:
+def plan_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c) -> ThrowPlan | ThrowRejected:
     """The scenario's planner, from the state measured at confirmation."""
     if design.fixed_release is None:
-        return ThrowRejected("config_mismatch", "no release state lands the ball on the target", [])
+        return ThrowRejected(FailureReason.CONFIG_MISMATCH, "no release state lands the ball on the target", [])
     th = scenario.throw
     if th.planner == "uct":
         return plan_uct_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release)
@@ -171,7 +180,7 @@ def plan_throw(scenario, design, t_c_s: float, q_c, qd_c) -> ThrowPlan | ThrowRe
     raise ValueError(f"unknown planner {th.planner!r}")
 
 
-def throw_speed_ratio_fn(scenario, design, planner: str | None = None):
+def throw_speed_ratio_fn(scenario, design: ThrowDesign, planner: str | None = None):
     """(q_c, q̇_c) ↦ peak joint-speed ratio of the throw `planner` (default: the
     scenario's) would build from that catch state; the grasp selector prefers
     intercepts whose throw is feasible. None when there is no release state."""

@@ -12,7 +12,8 @@ global state, safe in worker processes and threads).
   target.
 * `figure7_ee_vs_ball_velocity`: EE vs ball velocity per axis, the held
   window shaded.
-* `figure8_ee_acceleration`: |a_EE| from finite differences of ``ee_v_mps``.
+* `figure8_ee_acceleration`: |a_EE| from finite differences of ``ee_v_mps``
+  (`catchthrow.sim.trace.ee_acceleration_mps2`, as the record's peak).
 * `trial_figures`: all five into a directory.
 
 A failed trial (no catch, no release, no landing, missing arrays) draws what
@@ -32,6 +33,8 @@ import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
+
+from catchthrow.sim.trace import ee_acceleration_mps2, trace_column  # noqa: E402
 
 FSM_STATES = ("IDLE", "PRE_GRASP", "GRASP_SUCCESS", "THROW", "RELEASE", "POST_RELEASE", "FAILED")
 STATE_COLOURS = {
@@ -65,26 +68,7 @@ def _num(x) -> float | None:
 
 def _arr(trace, key: str, ncols: int | None = None) -> np.ndarray | None:
     """trace[key] as a float array (N,) or (N, ncols), or None if absent/malformed."""
-    if trace is None:
-        return None
-    try:
-        value = trace[key]
-    except (KeyError, TypeError, IndexError):
-        return None
-    if value is None:
-        return None
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-    if a.size == 0:
-        return None
-    if ncols is not None:
-        if a.ndim != 2 or a.shape[1] != ncols:
-            return None
-    elif a.ndim != 1:
-        a = a.reshape(-1)
-    return a
+    return trace_column(trace, key, ncols)
 
 
 def _series(trace, key: str, ncols: int | None = None):
@@ -525,17 +509,12 @@ def figure7_ee_vs_ball_velocity(record, trace, out_png) -> Path:
 
 
 def ee_acceleration(trace):
-    """(t, |a_EE|) from central finite differences of ee_v_mps, or (None, None)."""
-    t, v = _series(trace, "ee_v_mps", 3)
-    if t is None or len(t) < 2:
-        return None, None
-    # drop repeated time stamps (np.gradient needs strictly increasing t)
-    keep = np.concatenate(([True], np.diff(t) > 0))
-    t, v = t[keep], v[keep]
-    if len(t) < 2:
-        return None, None
-    a = np.gradient(v, t, axis=0)
-    return t, np.linalg.norm(a, axis=1)
+    """(t, |a_EE|) from finite differences of ee_v_mps over each step, or (None, None).
+
+    The same function gives the record's `peak_ee_accel_mps2` (sim/trace.py),
+    so the figure's peak over the throw is the recorded one.
+    """
+    return ee_acceleration_mps2(trace)
 
 
 def figure8_ee_acceleration(record, trace, out_png) -> Path:

@@ -23,6 +23,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
 from catchthrow.config import Scenario
+from catchthrow.sim.trace import trace_column
 from catchthrow.systems.station import add_station, finger_positions_for_width
 
 # Camera: behind and above the robot, looking along +x towards the launcher,
@@ -32,18 +33,8 @@ CAMERA_TARGET_M = np.array([1.1, 0.1, 0.7])
 
 
 def _column(trace, key, ncols=None):
-    try:
-        value = trace[key]
-    except (KeyError, TypeError, IndexError):
-        return None
-    if value is None:
-        return None
-    a = np.asarray(value, dtype=float)
-    if a.size == 0:
-        return None
-    if ncols is not None and (a.ndim != 2 or a.shape[1] != ncols):
-        return None
-    return a
+    """trace[key] as a float array, or None (the trace reader the plots use too)."""
+    return trace_column(trace, key, ncols)
 
 
 def _last_finite_rows(a: np.ndarray) -> np.ndarray:

@@ -1,11 +1,18 @@
 """The paper's Tables 3, 4, 5 (and a landing scatter) regenerated from a run.
 
 `write_report(run_dir, vs=None)` reads only what a run left on disk —
-`trials.jsonl`, `scenario.yaml` and the per-trial traces — and writes
-`run_dir/report.md`, `run_dir/landing_scatter.png`, and Figures 4–8 plus a
-Meshcat replay of a representative trial in `run_dir/representative/`. Every number in the report is computed here
-from the records (`summarize`); the paper's values are printed beside them
-for comparison, never used.
+`trials.jsonl`, `scenario.yaml` and the per-trial traces, all through
+`catchthrow.runner.rundir.RunDir` — and writes `run_dir/report.md`,
+`run_dir/landing_scatter.png`, and Figures 4–8 plus a Meshcat replay of a
+representative trial in `run_dir/representative/`, each file atomically.
+Every number in the report is computed here from the records (`summarize`);
+the paper's values are printed beside them for comparison, never used.
+
+The scenario is the typed one the run was made with (`RunDir.scenario`), so
+the replay shows the run's own world (a pedestal, a base-referenced target);
+a run without `scenario.yaml` is reported with the schema's defaults for the
+success tolerance and the ball radius, and gets no replay (its world is
+unknown).
 
 With `vs=OTHER_RUN_DIR` a side-by-side section compares the two runs on the
 seeds both hold (e.g. `uct` against the simulated `sequential` baseline): the
@@ -15,27 +22,35 @@ success / catch / throw rates with 95 % Wilson intervals.
 
 from __future__ import annotations
 
+import io
 import math
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
-import yaml
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from catchthrow.config import Scenario
 from catchthrow.planning import ballistics
 from catchthrow.reporting import stats
-from catchthrow.reporting.plots import figure5_ee_velocity
-from catchthrow.runner.experiment import SCENARIO_FILE, TRIALS_FILE, _diff_keys, load_records
+from catchthrow.reporting.plots import figure5_ee_velocity, trial_figures
+from catchthrow.runner.rundir import (
+    SCENARIO_FILE,
+    TRIALS_FILE,
+    RunDir,
+    atomic_files_into,
+    atomic_path,
+    atomic_write,
+    scenario_diff,
+)
 
 REPORT_FILE = "report.md"
 SCATTER_FILE = "landing_scatter.png"
 SCATTER_VS_FILE = "landing_scatter_vs.png"
 REPRESENTATIVE_DIR = "representative"
-DEFAULT_TOLERANCE_M = 0.041  # the paper's 41 mm, if scenario.yaml is missing
-DEFAULT_BALL_RADIUS_M = 0.035
+REPLAY_FILE = "replay.html"
 
 # Failure reasons in the paper's Table 5 order, with the phase they belong to
 # and the paper's count (None: not a category in the paper).
@@ -112,6 +127,17 @@ def _thrown(rec: dict) -> bool:
     return bool(rec.get("caught")) and rec.get("landing_error_m") is not None
 
 
+# Record fields summarised (mean, SD, percentiles) over every trial of a run.
+SUMMARIZED_OVER_ALL = (
+    "cycle_time_s", "transition_latency_s", "gamma", "c1_joint_velocity_jump", "peak_ee_accel_mps2",
+    "max_joint_speed_ratio", "max_torque_ratio", "wall_time_s",
+)
+SUMMARIZED_PERCEPTION = (
+    "perception_t_usable_prediction_s", "perception_t_first_detection_s", "perception_frames_seen",
+    "perception_frame_wall_ms_p50",
+)
+
+
 def summarize(records: list[dict]) -> dict:
     """Everything the report prints, computed from the records."""
     n = len(records)
@@ -142,19 +168,9 @@ def summarize(records: list[dict]) -> dict:
         "catch": _rate(len(caught), n),
         "throw": _rate(n_caught_success, len(caught)),
         "landing_error_m": _summary(r["landing_error_m"] for r in thrown),
-        "cycle_time_s": _summary(r.get("cycle_time_s") for r in records),
-        "transition_latency_s": _summary(r.get("transition_latency_s") for r in records),
-        "gamma": _summary(r.get("gamma") for r in records),
-        "c1_joint_velocity_jump": _summary(r.get("c1_joint_velocity_jump") for r in records),
-        "peak_ee_accel_mps2": _summary(r.get("peak_ee_accel_mps2") for r in records),
-        "max_joint_speed_ratio": _summary(r.get("max_joint_speed_ratio") for r in records),
-        "max_torque_ratio": _summary(r.get("max_torque_ratio") for r in records),
-        "wall_time_s": _summary(r.get("wall_time_s") for r in records),
+        **{key: _summary(r.get(key) for r in records) for key in SUMMARIZED_OVER_ALL},
         "intercept_prediction_error_m": _summary(r.get("intercept_prediction_error_m") for r in caught),
-        "perception_t_usable_prediction_s": _summary(r.get("perception_t_usable_prediction_s") for r in records),
-        "perception_t_first_detection_s": _summary(r.get("perception_t_first_detection_s") for r in records),
-        "perception_frames_seen": _summary(r.get("perception_frames_seen") for r in records),
-        "perception_frame_wall_ms_p50": _summary(r.get("perception_frame_wall_ms_p50") for r in records),
+        **{key: _summary(r.get(key) for r in records) for key in SUMMARIZED_PERCEPTION},
         "perception_modes": sorted({str(r.get("perception")) for r in records}),
         "phases": {name: _summary(v) for name, v in per_phase.items()},
         "transition_gap_s": _summary(transition_gap),
@@ -437,7 +453,9 @@ def landing_scatter(series: list[tuple[str, list[dict]]], tolerance_m: float, ou
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out_png)
+    png = io.BytesIO()
+    fig.savefig(png, format="png")
+    atomic_write(out_png, png.getvalue())
     return out_png
 
 
@@ -445,38 +463,37 @@ def landing_scatter(series: list[tuple[str, list[dict]]], tolerance_m: float, ou
 # The report.
 
 
-def _read_scenario(run_dir: Path) -> dict:
-    path = run_dir / SCENARIO_FILE
-    if not path.exists():
-        return {}
-    return yaml.safe_load(path.read_text()) or {}
+def _tolerance_m(scenario: Scenario | None) -> float:
+    """The run's success tolerance; without a scenario file, the schema's default (the paper's 41 mm)."""
+    return (scenario or Scenario()).target.tolerance_m
 
 
-def _run_label(run_dir: Path, scenario: dict, records: list[dict]) -> str:
-    name = scenario.get("name") or (records[0].get("scenario") if records else None) or run_dir.name
-    planner = (scenario.get("throw") or {}).get("planner") or (records[0].get("planner") if records else None)
+def _run_label(run_dir: Path, scenario: Scenario | None, records: list[dict]) -> str:
+    name = (scenario.name if scenario is not None else None) or (records[0].get("scenario") if records else None)
+    name = name or run_dir.name
+    planner = scenario.throw.planner if scenario is not None else (records[0].get("planner") if records else None)
     return f"{name} / {planner}" if planner else str(name)
 
 
-def _header(run_dir: Path, scenario: dict, records: list[dict], tolerance_m: float) -> list[str]:
+def _header(run_dir: Path, scenario: Scenario | None, records: list[dict], tolerance_m: float) -> list[str]:
     lines = [f"# catchthrow report: {_run_label(run_dir, scenario, records)}", ""]
-    th = scenario.get("throw") or {}
-    sim = scenario.get("simulation") or {}
-    per = scenario.get("perception") or {}
     seeds = [r["seed"] for r in records]
     span = f"seeds {min(seeds)}–{max(seeds)}" if seeds else "no trials"
+    if scenario is not None:
+        planner, order = scenario.throw.planner, scenario.throw.order
+        fidelity, perception = scenario.simulation.fidelity, scenario.perception.mode
+    else:
+        planner = order = fidelity = perception = "?"
     lines.append(
-        f"Run directory `{run_dir}`: {len(records)} trials ({span}); planner `{th.get('planner', '?')}`, "
-        f"order `{th.get('order', '?')}`, fidelity `{sim.get('fidelity', '?')}`, perception "
-        f"`{per.get('mode', '?')}`; success tolerance {tolerance_m * 1e3:.0f} mm."
+        f"Run directory `{run_dir}`: {len(records)} trials ({span}); planner `{planner}`, "
+        f"order `{order}`, fidelity `{fidelity}`, perception "
+        f"`{perception}`; success tolerance {tolerance_m * 1e3:.0f} mm."
     )
     if records and records[0].get("target_m") is not None:
         t = records[0]["target_m"]
         lines.append(f"Target at ({t[0]:.3f}, {t[1]:.3f}, {t[2]:.3f}) m (robot base at the origin).")
-    if not scenario:
-        lines.append(
-            f"(No `{SCENARIO_FILE}` in the run directory: tolerance assumed {DEFAULT_TOLERANCE_M * 1e3:.0f} mm.)"
-        )
+    if scenario is None:
+        lines.append(f"(No `{SCENARIO_FILE}` in the run directory: tolerance assumed {tolerance_m * 1e3:.0f} mm.)")
     lines += [
         "",
         f"Every number below is computed from `{TRIALS_FILE}`; the paper's values stand beside "
@@ -488,9 +505,10 @@ def _header(run_dir: Path, scenario: dict, records: list[dict], tolerance_m: flo
     return lines
 
 
-def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path) -> list[str]:
-    other = load_records(other_dir)
-    other_scen = _read_scenario(other_dir)
+def _vs_section(run: RunDir, records: list[dict], scen: Scenario | None, other_run: RunDir) -> list[str]:
+    run_dir, other_dir = run.path, other_run.path
+    other = other_run.load_records()
+    other_scen = other_run.scenario()
     la, lb = _run_label(run_dir, scen, records), _run_label(other_dir, other_scen, other)
     c = compare(records, other)
     a, b = c["a"], c["b"]
@@ -500,12 +518,12 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
         f"(A has {len(records)}, B has {len(other)}); cycle times paired over the {c['n_paired']} seeds "
         "where both released the ball."
     )
-    if scen and other_scen:
-        diff = _diff_keys(scen, other_scen)
+    if scen is not None and other_scen is not None:
+        diff = scenario_diff(scen, other_scen)
         lines.append(f"Scenarios differ in: {', '.join(f'`{k}`' for k in diff) if diff else 'nothing'}.")
     lines.append("")
     d, red = c["cycle_diff_s"], c["cycle_reduction_pct"]
-    b_planner = (other_scen.get("throw") or {}).get("planner")
+    b_planner = other_scen.throw.planner if other_scen is not None else None
     paper_note = (
         " (paper: 34 %, against an analytical baseline of ≥ 1.294 s)" if b_planner == "sequential" else ""
     )
@@ -548,13 +566,13 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
         ["Failures", str(a["n_failed"]), str(b["n_failed"]), ""],
     ]
     lines += _table(["Metric", "A", "B", "Paired / note"], rows)
-    tol = float((scen.get("target") or {}).get("tolerance_m", DEFAULT_TOLERANCE_M))
+    tol = _tolerance_m(scen)
     common = set(c["common_seeds"])
     scatter_png = SCATTER_VS_FILE.replace(".png", f"_{_slug(other_dir)}.png")
     landing_scatter(
         [(la, [r for r in records if r["seed"] in common]), (lb, [r for r in other if r["seed"] in common])],
         tol,
-        run_dir / scatter_png,
+        run.file(scatter_png),
     )
     lines += ["", f"![Landing points of both runs]({scatter_png})", ""]
     seed = _common_released_seed(records, other)
@@ -562,9 +580,8 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
         png = f"fig5_ee_velocity_vs_{_slug(other_dir)}.png"
         ra = next(r for r in records if r["seed"] == seed)
         rb = next(r for r in other if r["seed"] == seed)
-        figure5_ee_velocity(
-            ra, _load_trace(run_dir, ra), run_dir / png, other=(rb, _load_trace(other_dir, rb), f"B: {lb}")
-        )
+        with atomic_path(run.file(png)) as tmp:
+            figure5_ee_velocity(ra, run.load_trace(ra), tmp, other=(rb, other_run.load_trace(rb), f"B: {lb}"))
         lines += [
             f"Seed {seed}, the lowest that both runs released: end-effector velocity through $t_c$ "
             "under A (left) and B (right).",
@@ -577,14 +594,6 @@ def _vs_section(run_dir: Path, records: list[dict], scen: dict, other_dir: Path)
 
 def _slug(path: Path) -> str:
     return "".join(ch if ch.isalnum() else "_" for ch in Path(path).name) or "other"
-
-
-def _load_trace(run_dir: Path, record: dict) -> dict | None:
-    rel = record.get("trace_path")
-    if not rel or not (run_dir / rel).is_file():
-        return None
-    with np.load(run_dir / rel) as npz:
-        return {k: npz[k] for k in npz.files}
 
 
 def _common_released_seed(a: list[dict], b: list[dict]) -> int | None:
@@ -603,20 +612,20 @@ def _common_released_seed(a: list[dict], b: list[dict]) -> int | None:
 PAPER_REDUCTION_BY_REST_S = {0.05: "9.5 %", 0.145: "34.0 %", 0.3: "34 % (headline; baseline ≥ 1.294 s)"}
 
 
-def _sweep_section(run_dir: Path, records: list[dict], others: list[Path]) -> list[str]:
+def _sweep_section(records: list[dict], others: list[RunDir]) -> list[str]:
     """One row per other run: its rest time, cycle time and A's reduction over it."""
     rows = []
-    for other_dir in others:
-        other = load_records(other_dir)
-        sc = _read_scenario(other_dir)
-        th = sc.get("throw") or {}
-        rest = th.get("sequential_rest_s") if th.get("planner") == "sequential" else None
+    for other_run in others:
+        other = other_run.load_records()
+        sc = other_run.scenario()
+        planner = sc.throw.planner if sc is not None else "?"
+        rest = sc.throw.sequential_rest_s if planner == "sequential" else None
         c = compare(records, other)
         red = c["cycle_reduction_pct"]
         rows.append(
             [
-                f"`{other_dir.name}`",
-                th.get("planner", "?"),
+                f"`{other_run.path.name}`",
+                planner,
                 "—" if rest is None else f"{rest * 1000:.0f} ms",
                 _f(c["cycle_mean_b_s"], 3, 1, " s"),
                 _f(c["cycle_mean_a_s"], 3, 1, " s"),
@@ -647,46 +656,83 @@ def _outcome(record: dict) -> str:
     return f"failed: {(record.get('failure') or {}).get('reason')}"
 
 
-def _draw_representative(run_dir: Path, record: dict) -> bool:
-    """Figures 4–8 and the Meshcat replay of one recorded trial, from its trace."""
-    from catchthrow.config import load_scenario
-    from catchthrow.reporting.plots import trial_figures
-    from catchthrow.reporting.replay import write_replay_html
+def draw_trial(out_dir: str | Path, scenario: Scenario | None, record: dict, trace, *, replay: bool = True) -> list[Path]:
+    """Figures 4–8 of one trial and, given its scenario, its Meshcat replay, into out_dir; return the paths.
 
-    trace = _load_trace(run_dir, record)
+    The replay rebuilds the station from `scenario`, so it must be the
+    trial's own (a run's typed `RunDir.scenario()`, never a stand-in): with
+    another one the replay shows another robot mount and target. Each file is
+    written atomically (staged, then renamed into place).
+    """
+    out_dir = Path(out_dir)
+    with atomic_files_into(out_dir) as staging:
+        names = [Path(p).name for p in trial_figures(record, trace, staging)]
+    written = [out_dir / name for name in names]
+    if replay and scenario is not None:
+        from catchthrow.reporting.replay import write_replay_html  # Drake: only when a replay is drawn
+
+        with atomic_path(out_dir / REPLAY_FILE) as tmp:
+            write_replay_html(scenario, trace, tmp)
+        written.append(out_dir / REPLAY_FILE)
+    return written
+
+
+def _representative_section(run: RunDir, scenario: Scenario | None, records: list[dict]) -> list[str]:
+    """Figures 4–8 and the replay of the representative trial, drawn from its recorded trace.
+
+    Drawn whatever the trial's outcome: a run with no success (e.g.
+    `pedestal_2p5`, where every caught ball fails as config_mismatch) shows
+    its lowest caught trial, which is the one that says why."""
+    rep = representative_record(records)
+    trace = None if rep is None else run.load_trace(rep)
     if trace is None:
-        return False
-    out = run_dir / REPRESENTATIVE_DIR
-    trial_figures(record, trace, out)
-    write_replay_html(load_scenario(scenario_file=run_dir / SCENARIO_FILE), trace, out / "replay.html")
-    return True
+        return []
+    written = draw_trial(run.file(REPRESENTATIVE_DIR), scenario, rep, trace)
+    figs = sorted(p for p in written if p.suffix == ".png")
+    replay = f"{REPRESENTATIVE_DIR}/{REPLAY_FILE}"
+    replay_text = (
+        f"Replay: [{replay}]({replay})."
+        if scenario is not None
+        else f"No replay: the run directory has no `{SCENARIO_FILE}` to rebuild its world from."
+    )
+    lines = ["## Representative trial", ""]
+    lines += [
+        f"Seed {rep['seed']} ({_outcome(rep)}): the lowest seed of the run that succeeded "
+        f"(else the lowest caught, else the lowest), drawn from its recorded trace. {replay_text}",
+        "",
+    ]
+    for f in figs:
+        rel = f"{REPRESENTATIVE_DIR}/{f.name}"
+        lines += [f"![{f.stem}]({rel})", ""]
+    return lines
 
 
 def write_report(run_dir: str | Path, *, vs=None) -> Path:
     """Write run_dir/report.md (and landing_scatter.png) from run_dir/trials.jsonl; return its path.
 
     `vs`: another run directory, or a list of them (each gets a side-by-side
-    section; two or more also get the sweep table)."""
-    run_dir = Path(run_dir)
-    others = [Path(v) for v in ([] if vs is None else [vs] if isinstance(vs, (str, Path)) else vs)]
-    if not (run_dir / TRIALS_FILE).exists():
-        raise FileNotFoundError(f"{run_dir / TRIALS_FILE}: no such file (is {run_dir} a run directory?)")
-    for v in others:
-        if not (v / TRIALS_FILE).exists():
-            raise FileNotFoundError(f"{v / TRIALS_FILE}: no such file (is {v} a run directory?)")
-    records = load_records(run_dir)
-    scen = _read_scenario(run_dir)
-    tolerance_m = float((scen.get("target") or {}).get("tolerance_m", DEFAULT_TOLERANCE_M))
+    section; two or more also get the sweep table).
+
+    Raises FileNotFoundError for a directory without trials.jsonl, and
+    RunDirError for a scenario.yaml this version cannot read."""
+    run = RunDir(run_dir)
+    others = [RunDir(v) for v in ([] if vs is None else [vs] if isinstance(vs, (str, Path)) else vs)]
+    for r in (run, *others):
+        if not r.has_records():
+            raise FileNotFoundError(f"{r.trials_path}: no such file (is {r.path} a run directory?)")
+    records = run.load_records()
+    scen = run.scenario()
+    tolerance_m = _tolerance_m(scen)
     s = summarize(records)
 
-    lines = _header(run_dir, scen, records, tolerance_m)
+    lines = _header(run.path, scen, records, tolerance_m)
     lines += ["## Table 3: phase timing", "", "Mean ± SD in seconds over the trials that reached each phase.", ""]
     lines += _table3(s)
     lines += ["", "## Table 4: aggregate results", ""]
     lines += _table4(s)
     lines += ["", "Further metrics:", ""]
     lines += _further(s)
-    radius_m = float((scen.get("ball") or {}).get("radius_m", DEFAULT_BALL_RADIUS_M))
+    radius_m = (scen or Scenario()).ball.radius_m
     residual, n_checked = eq11_landing_residual_m(records, radius_m)
     if n_checked:
         lines += [
@@ -701,28 +747,14 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
     lines += ["", "## Table 5: failure classification", ""]
     lines += _table5(s)
 
-    landing_scatter([(_run_label(run_dir, scen, records), records)], tolerance_m, run_dir / SCATTER_FILE)
+    landing_scatter([(_run_label(run.path, scen, records), records)], tolerance_m, run.file(SCATTER_FILE))
     lines += ["", "## Landing scatter", "", f"![Landing points relative to the target]({SCATTER_FILE})", ""]
 
-    rep = representative_record(records)
-    if rep is not None and _draw_representative(run_dir, rep):
-        figs = sorted((run_dir / REPRESENTATIVE_DIR).glob("fig*.png"))
-        lines += ["## Representative trial", ""]
-        lines += [
-            f"Seed {rep['seed']} ({_outcome(rep)}): the lowest seed of the run that succeeded "
-            "(else the lowest caught, else the lowest), drawn from its recorded trace. "
-            f"Replay: [{REPRESENTATIVE_DIR}/replay.html]({REPRESENTATIVE_DIR}/replay.html).",
-            "",
-        ]
-        for f in figs:
-            rel = f"{REPRESENTATIVE_DIR}/{f.name}"
-            lines += [f"![{f.stem}]({rel})", ""]
+    lines += _representative_section(run, scen, records)
 
     if len(others) > 1:
-        lines += _sweep_section(run_dir, records, others)
-    for other_dir in others:
-        lines += _vs_section(run_dir, records, scen, other_dir)
+        lines += _sweep_section(records, others)
+    for other_run in others:
+        lines += _vs_section(run, records, scen, other_run)
 
-    out = run_dir / REPORT_FILE
-    out.write_text("\n".join(lines).rstrip() + "\n")
-    return out
+    return run.write_file(REPORT_FILE, "\n".join(lines).rstrip() + "\n")

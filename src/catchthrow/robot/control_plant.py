@@ -16,6 +16,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia
 
 from catchthrow.config import Scenario
+from catchthrow.physics import GRAVITY_MPS2
 from catchthrow.robot import kinematics, models
 from catchthrow.robot.models import parse_robot
 
@@ -48,10 +49,15 @@ def make_control_plant(scenario: Scenario, *, holding_ball: bool = False):
     controller's model (no ball yet), or with `holding_ball` the ball added
     at p_GB, for auditing the throw (γ's mass matrix, joint torques)."""
     plant = MultibodyPlant(time_step=0.0)
+    # The same gravity as the station's plant, so the computed torques cancel the simulated ones.
+    plant.mutable_gravity_field().set_gravity_vector(GRAVITY_MPS2)
     iiwa, _ = parse_robot(plant, scenario.robot.base_height_m, with_gripper=False)
     inertia = gripper_inertia_at_flange(scenario)
     if holding_ball:
         p_7B = models.gripper_mount_transform() @ kinematics.P_GB_M  # ball centre in the flange frame
+        # A solid sphere of the scenario's ball, not the station's thick shell
+        # (robot/models/ball.py): the shell would move γ and the torque audit in
+        # the 6th digit, and the records are kept as they were.
         ball = SpatialInertia.SolidSphereWithMass(scenario.ball.mass_kg, scenario.ball.radius_m)
         inertia += ball.Shift(-p_7B)
     payload = plant.AddRigidBody("payload", iiwa, inertia)

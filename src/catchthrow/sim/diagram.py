@@ -20,6 +20,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Saturation
 
 from catchthrow.config import Scenario
+from catchthrow.planning.design import ThrowDesign
 from catchthrow.planning.throw import throw_speed_ratio_fn
 from catchthrow.robot import kinematics
 from catchthrow.robot.control_plant import make_control_plant
@@ -44,7 +45,10 @@ class CatchThrowDiagram:
     camera: Camera | None = None
 
 
-def build_diagram(scenario: Scenario, design, trial_seed: int) -> CatchThrowDiagram:
+def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> CatchThrowDiagram:
+    """The whole diagram for one trial of `scenario` with its offline throw
+    `design` (`planning.design.load_design`); `trial_seed` seeds the grasp
+    selector and the perception noise."""
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
     plant = station.plant
@@ -110,7 +114,9 @@ def build_diagram(scenario: Scenario, design, trial_seed: int) -> CatchThrowDiag
     builder.Connect(controller.get_output_port_control(), torque_limit.get_input_port())
     builder.Connect(torque_limit.get_output_port(), plant.get_actuation_input_port(station.iiwa))
 
-    gripper = builder.AddNamedSystem("gripper_controller", GripperController())
+    gripper = builder.AddNamedSystem(
+        "gripper_controller", GripperController(force_limit_n=scenario.gripper.grip_force_n)
+    )
     builder.Connect(planner.GetOutputPort("desired_width"), gripper.GetInputPort("desired_width"))
     builder.Connect(plant.get_state_output_port(station.wsg), gripper.GetInputPort("wsg_state"))
     builder.Connect(gripper.GetOutputPort("wsg_force"), plant.get_actuation_input_port(station.wsg))

@@ -1,27 +1,43 @@
 """WSG 50 finger controller: PD on both finger joints towards a commanded
-opening, force limited to the WSG 50's 80 N."""
+opening, each finger's force limited to the scenario's `gripper.grip_force_n`
+(the WSG 50's rated grip force is 80 N, Schunk WSG 50 data sheet)."""
 
 from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+# The WSG 50's rated grip force: the default limit, and the most any
+# scenario may ask for (config validation caps gripper.grip_force_n there).
 FINGER_FORCE_LIMIT_N = 80.0
 
 
 class GripperController(LeafSystem):
-    """Inputs `desired_width` (1, m) and `wsg_state` (4); output `wsg_force` (2, N)."""
+    """Inputs `desired_width` (1, m) and `wsg_state` (4); output `wsg_force` (2, N).
 
-    def __init__(self, *, kp_npm: float = 2000.0, kd_nspm: float = 20.0):
+    Args:
+        kp_npm, kd_nspm: PD gains per finger.
+        force_limit_n: each finger's force saturates at ±force_limit_n
+            (the scenario's `gripper.grip_force_n`).
+    """
+
+    def __init__(self, *, kp_npm: float = 2000.0, kd_nspm: float = 20.0, force_limit_n: float = FINGER_FORCE_LIMIT_N):
         super().__init__()
+        if not force_limit_n > 0:
+            raise ValueError(f"force_limit_n must be > 0, got {force_limit_n}")
         self._kp, self._kd = kp_npm, kd_nspm
+        self._force_limit_n = float(force_limit_n)
         self._width = self.DeclareVectorInputPort("desired_width", BasicVector(1))
         self._state = self.DeclareVectorInputPort("wsg_state", BasicVector(4))
         self.DeclareVectorOutputPort("wsg_force", BasicVector(2), self._calc)
+
+    @property
+    def force_limit_n(self) -> float:
+        return self._force_limit_n
 
     def _calc(self, context, output):
         half = 0.5 * self._width.Eval(context)[0]
         x = self._state.Eval(context)
         q, v = x[:2], x[2:]
         force = self._kp * (half - q) - self._kd * v
-        output.SetFromVector(np.clip(force, -FINGER_FORCE_LIMIT_N, FINGER_FORCE_LIMIT_N))
+        output.SetFromVector(np.clip(force, -self._force_limit_n, self._force_limit_n))

@@ -4,7 +4,9 @@ A periodic unrestricted update does the transitions; the output ports only
 evaluate what the state holds (the MIT manipulation `Planner` pattern).
 
 Inputs: `prediction`, `catch_plan`, `iiwa_state` (14, measured), `ball_state`
-(13, the ball body's state: the contact check of eq. 1).
+(13, the ball body's state: the contact check of eq. 1). Whether a held ball
+slips is not decided here: the simulation monitor measures the grip force the
+ride needs and ends the trial (`grasp_slip`, sim/monitor.py).
 Outputs: `iiwa_desired_state` (14), `iiwa_desired_acceleration` (7, the
 reference's q̈: the inverse dynamics controller's feed-forward),
 `desired_width` (1, m), `fsm` (FsmState).
@@ -21,6 +23,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from catchthrow.config import Scenario
 from catchthrow.planning.catch import CatchPlan, NoCatch
+from catchthrow.planning.design import ThrowDesign
+from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.planning.throw import ThrowRejected, plan_throw
 from catchthrow.robot import kinematics
@@ -30,7 +34,7 @@ MISS_GRACE_S = 0.08
 
 
 class MotionPlanner(LeafSystem):
-    def __init__(self, *, scenario: Scenario, design, q_ready_rad):
+    def __init__(self, *, scenario: Scenario, design: ThrowDesign, q_ready_rad):
         super().__init__()
         self._scenario = scenario
         self._design = design
@@ -69,14 +73,6 @@ class MotionPlanner(LeafSystem):
             return fsm
         if fsm.mode == Mode.PRE_GRASP:
             return self._pre_grasp(context, fsm, t)
-        if fsm.mode in (Mode.GRASP_SUCCESS, Mode.THROW):
-            slip = self._slip_distance(context)
-            if slip is not None:
-                return fsm.fail(
-                    t, "grasp_slip",
-                    f"the ball left the hand before release: {slip * 1000:.0f} mm from the held position "
-                    f"(> ε_c = {self._scenario.catch.epsilon_c_m * 1000:.0f} mm) at t = {t:.3f} s",
-                )
         if fsm.mode == Mode.GRASP_SUCCESS and t >= fsm.throw.t_start_s - 1e-9:
             return fsm.enter(Mode.THROW, t)
         if fsm.mode == Mode.THROW and t >= fsm.throw.t_release_s - 1e-9:
@@ -84,13 +80,6 @@ class MotionPlanner(LeafSystem):
         if fsm.mode == Mode.RELEASE and t >= fsm.throw.t_release_s + self._scenario.gripper.release_ramp_s - 1e-9:
             return fsm.enter(Mode.POST_RELEASE, t)
         return fsm
-
-    def _slip_distance(self, context) -> float | None:
-        """Ball centre to the held ball point p_GB, when it exceeds ε_c."""
-        q = np.array(self._iiwa_state.Eval(context)[:7])
-        p_held = kinematics.point_position(q) + self._base_m
-        distance = float(np.linalg.norm(np.array(self._ball_state.Eval(context)[4:7]) - p_held))
-        return distance if distance > self._scenario.catch.epsilon_c_m else None
 
     def _pre_grasp(self, context, fsm: FsmState, t: float) -> FsmState:
         plan = self._catch_plan.Eval(context)
@@ -119,9 +108,10 @@ class MotionPlanner(LeafSystem):
         if isinstance(plan, CatchPlan) and t > plan.t_intercept_s + MISS_GRACE_S:
             return fsm.fail(
                 t,
-                "workspace_boundary",
+                FailureReason.WORKSPACE_BOUNDARY,
                 f"the ball passed the gripper: closest approach {closest * 1000:.0f} mm > ε_c = "
-                f"{self._scenario.catch.epsilon_c_m * 1000:.0f} mm (intercept planned at t = {plan.t_intercept_s:.3f} s)",
+                f"{self._scenario.catch.epsilon_c_m * 1000:.0f} mm "
+                f"(intercept planned at t = {plan.t_intercept_s:.3f} s)",
             )
         if closest != fsm.closest_approach_m:
             return replace(fsm, closest_approach_m=closest)

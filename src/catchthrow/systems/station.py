@@ -1,6 +1,11 @@
 """The station: MultibodyPlant + SceneGraph with the iiwa 14, WSG 50, ball,
 floor, optional pedestal and a target marker, from our offline models.
 
+The ball is generated from the scenario's `ball` section (radius, mass,
+inertia, contact dissipation from the restitution:
+`catchthrow.robot.models.ball`), and the plant's gravity is the package's
+`catchthrow.physics.GRAVITY_MPS2`, the one the planners fly the ball with.
+
 `add_station(builder, scenario)` adds plant and scene graph to a builder and
 returns a `Station` with the handles the rest of the diagram needs. In
 `kinematic` fidelity the ball's contact with the robot is filtered out (the
@@ -20,7 +25,6 @@ from pydrake.geometry import (
     SceneGraph,
 )
 from pydrake.math import RigidTransform
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlantSceneGraph,
     CoulombFriction,
@@ -29,8 +33,9 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from catchthrow.config import Scenario
+from catchthrow.physics import GRAVITY_MPS2
 from catchthrow.robot import models
-from catchthrow.robot.models import parse_robot
+from catchthrow.robot.models import add_ball, parse_robot
 
 
 @dataclass
@@ -62,10 +67,11 @@ def _add_static_box(plant, name, size_m, center_m, rgba, collide=True):
 def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0) -> Station:
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step_s)
     plant.set_name("plant")
+    # One gravity for planners and plant (Drake's default is also 9.81, but by coincidence).
+    plant.mutable_gravity_field().set_gravity_vector(GRAVITY_MPS2)
     iiwa, wsg = parse_robot(plant, scenario.robot.base_height_m)
-    parser = Parser(plant)
-    models.register_package(parser.package_map())
-    (ball,) = parser.AddModelsFromUrl(models.BALL_URL)
+    b = scenario.ball
+    ball = add_ball(plant, b.radius_m, b.mass_kg, b.restitution)
 
     # Floor (top face at z = 0), pedestal, and a flat target marker.
     _add_static_box(plant, "floor", [12.0, 12.0, 0.1], [1.0, 0.0, -0.05], np.array([0.82, 0.82, 0.78, 1.0]))

@@ -13,7 +13,10 @@ models by ``package://`` URL::
   Drake's published inertial parameters re-expressed in those frames.
 * ``wsg50.sdf``: Schunk WSG 50; the ``wsg_body`` frame is the gripper frame G
   (weld it to ``iiwa_link_7`` with `gripper_mount_transform()`).
-* ``tennis_ball.sdf``: free body ``ball``.
+* the ball (model ``tennis_ball``, free body ``ball``) has no file: its SDF
+  is generated from the scenario's ``ball`` section by
+  `catchthrow.robot.models.ball.ball_sdf` (radius, mass, thick-shell
+  inertia, contact dissipation from the restitution); add it with `add_ball`.
 
 Only primitive geometry is used, so nothing is fetched from the network.
 """
@@ -23,26 +26,24 @@ from __future__ import annotations
 from pathlib import Path
 
 from catchthrow.robot import kinematics
+from catchthrow.robot.models import ball
 
 MODELS_DIR = Path(__file__).resolve().parent
 PACKAGE_NAME = "catchthrow_models"
 
 IIWA14_URL = f"package://{PACKAGE_NAME}/iiwa14.urdf"
 WSG50_URL = f"package://{PACKAGE_NAME}/wsg50.sdf"
-BALL_URL = f"package://{PACKAGE_NAME}/tennis_ball.sdf"
 
 IIWA_MODEL_NAME = "iiwa14"
 WSG_MODEL_NAME = "wsg50"
-BALL_MODEL_NAME = "tennis_ball"
+BALL_MODEL_NAME = ball.MODEL_NAME
 
 IIWA_BASE_LINK = "iiwa_link_0"
 IIWA_FLANGE_LINK = "iiwa_link_7"
 IIWA_JOINT_NAMES = tuple(f"iiwa_joint_{i}" for i in range(1, kinematics.NUM_JOINTS + 1))
 WSG_BODY = "wsg_body"
 WSG_FINGER_JOINT_NAMES = ("left_finger_sliding_joint", "right_finger_sliding_joint")
-BALL_BODY = "ball"
-BALL_RADIUS_M = 0.035
-BALL_MASS_KG = 0.058
+BALL_BODY = ball.BODY_NAME
 
 
 def register_package(package_map) -> None:
@@ -82,3 +83,12 @@ def parse_robot(plant, base_height_m: float, *, with_gripper: bool = True):
             gripper_mount_transform(),
         )
     return iiwa, wsg
+
+
+def add_ball(plant, radius_m: float, mass_kg: float, restitution: float):
+    """The free ball body, generated for these values (a scenario's `ball`
+    section), added to `plant`; returns its model instance."""
+    from pydrake.multibody.parsing import Parser
+
+    (instance,) = Parser(plant).AddModelsFromString(ball.ball_sdf(radius_m, mass_kg, restitution), "sdf")
+    return instance

@@ -1,0 +1,400 @@
+"""The trial record of SPEC §5: one frozen, typed value, one JSON layout.
+
+`TrialRecord.to_json_dict()` is the only place the JSON of a trial is laid
+out (the `trials.jsonl` line and `record.json`). Both kinds of record are
+made by `trial_record`, so they cannot drift apart:
+
+- `simulated_record`: a trial that ran (sim/trial.py), from the planner's FSM,
+  the monitor's outcome and the trace;
+- `error_record`: a trial that raised or whose worker died (runner), every
+  measured field empty and `failure.reason = "sim_error"`.
+
+No Drake here: what needs the plant (γ, the torque audit) and the perception
+systems is measured by sim/trial.py and handed in.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from catchthrow.config import Scenario
+from catchthrow.config.launcher import Launch, draw_launch
+from catchthrow.planning.failure import FailureReason
+from catchthrow.planning.fsm import Mode
+from catchthrow.robot import kinematics
+from catchthrow.robot.limits import VELOCITY_LIMIT_RADPS
+from catchthrow.sim import trace as trace_metrics
+
+if TYPE_CHECKING:  # types only: the monitor imports Drake, this module does not need it
+    from catchthrow.planning.fsm import FsmState
+    from catchthrow.sim.monitor import MonitorOutcome
+
+# Version of the JSON layout below; bump it when a key changes meaning or shape.
+SCHEMA_VERSION = 1
+
+Vector = tuple[float, ...]
+
+
+def _vector(x) -> Vector | None:
+    return None if x is None else tuple(np.asarray(x, dtype=float).tolist())
+
+
+def _list(v: Vector | None) -> list[float] | None:
+    return None if v is None else list(v)
+
+
+@dataclass(frozen=True)
+class FsmEntry:
+    """One transition of the planner's FSM log."""
+
+    state: str  # Mode name
+    t_s: float
+
+    def to_json_dict(self) -> dict:
+        return {"state": self.state, "t_s": self.t_s}
+
+
+@dataclass(frozen=True)
+class FailureRecord:
+    reason: FailureReason
+    message: str
+
+    def to_json_dict(self) -> dict:
+        return {"reason": FailureReason(self.reason).value, "message": self.message}
+
+
+@dataclass(frozen=True)
+class ReleaseRecord:
+    """The release as planned (q_r, q̇_r, p_r, v_0 = J_v(q_r) q̇_r of eq. 10)
+    and the ball velocity the simulation actually set at t_r."""
+
+    t_r_s: float
+    q_r: Vector
+    qd_r: Vector
+    p_r_m: Vector
+    v0_planned_mps: Vector
+    ball_velocity_mps: Vector
+
+    def to_json_dict(self) -> dict:
+        return {
+            "t_r_s": self.t_r_s,
+            "q_r": _list(self.q_r),
+            "qd_r": _list(self.qd_r),
+            "p_r_m": _list(self.p_r_m),
+            "v0_planned_mps": _list(self.v0_planned_mps),
+            "ball_velocity_mps": _list(self.ball_velocity_mps),
+        }
+
+
+@dataclass(frozen=True)
+class LandingRecord:
+    """Ball centre when it first reaches the target plane (centre at z_target + r)."""
+
+    point_m: Vector
+    t_s: float
+
+    def to_json_dict(self) -> dict:
+        return {"point_m": _list(self.point_m), "t_s": self.t_s}
+
+
+@dataclass(frozen=True)
+class PhaseRecord:
+    name: str
+    t_start_s: float
+    t_end_s: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.t_end_s - self.t_start_s
+
+    def to_json_dict(self) -> dict:
+        return {"name": self.name, "t_start_s": self.t_start_s, "t_end_s": self.t_end_s}
+
+
+@dataclass(frozen=True)
+class PerceptionRecord:
+    """What perception saw and when (camera mode), and how far off the
+    intercept it gave was. Only a simulated trial has it."""
+
+    frames_seen: int | None = None
+    frames_detected: int | None = None
+    t_first_detection_s: float | None = None
+    t_usable_prediction_s: float | None = None
+    intercept_prediction_error_m: float | None = None
+    frame_wall_ms_p50: float | None = None
+    catch_approach_tilt_deg: float | None = None
+
+    def to_json_dict(self) -> dict:
+        return {
+            "perception_frames_seen": self.frames_seen,
+            "perception_frames_detected": self.frames_detected,
+            "perception_t_first_detection_s": self.t_first_detection_s,
+            "perception_t_usable_prediction_s": self.t_usable_prediction_s,
+            "intercept_prediction_error_m": self.intercept_prediction_error_m,
+            "perception_frame_wall_ms_p50": self.frame_wall_ms_p50,
+            "catch_approach_tilt_deg": self.catch_approach_tilt_deg,
+        }
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """One trial (SPEC §5). Build it with `trial_record`; write it with `to_json_dict`."""
+
+    # What was run (from the scenario and the seed).
+    seed: int
+    scenario: str
+    planner: str
+    order: str
+    mode: str
+    perception: str
+    target_m: Vector
+    launch: Launch | None
+    # What happened (the defaults: nothing was measured).
+    failure: FailureRecord | None = None
+    fsm: tuple[FsmEntry, ...] = ()
+    caught: bool = False
+    t_c_s: float | None = None
+    q_c: Vector | None = None
+    qd_c: Vector | None = None
+    transition_latency_s: float | None = None
+    release: ReleaseRecord | None = None
+    landing: LandingRecord | None = None
+    landing_error_m: float | None = None
+    success: bool = False
+    phases: tuple[PhaseRecord, ...] = ()
+    cycle_time_s: float | None = None  # PRE_GRASP entry → release
+    c1_joint_velocity_jump: float | None = None  # rad/s, max_j |q̇_j(t_c⁺) − q̇_j(t_c⁻)| on the trace
+    peak_ee_accel_mps2: float | None = None
+    gamma: float | None = None
+    max_joint_speed_ratio: float | None = None
+    max_torque_ratio: float | None = None
+    # Only a simulated trial measures these; an error record has no such keys.
+    peak_grip_force_n: float | None = None
+    perception_metrics: PerceptionRecord | None = None
+    trace_path: str | None = None
+    wall_time_s: float | None = None
+
+    def to_json_dict(self) -> dict:
+        """The SPEC §5 JSON object (plain lists, floats, strings, None)."""
+        out = {
+            "schema_version": SCHEMA_VERSION,
+            "seed": self.seed,
+            "scenario": self.scenario,
+            "planner": self.planner,
+            "order": self.order,
+            "mode": self.mode,
+            "perception": self.perception,
+            "launch": None if self.launch is None else self.launch.to_dict(),
+            "fsm": [e.to_json_dict() for e in self.fsm],
+            "caught": self.caught,
+            "t_c_s": self.t_c_s,
+            "q_c": _list(self.q_c),
+            "qd_c": _list(self.qd_c),
+            "transition_latency_s": self.transition_latency_s,
+            "release": None if self.release is None else self.release.to_json_dict(),
+            "landing": None if self.landing is None else self.landing.to_json_dict(),
+            "target_m": _list(self.target_m),
+            "landing_error_m": self.landing_error_m,
+            "success": self.success,
+            "failure": None if self.failure is None else self.failure.to_json_dict(),
+            "phases": [p.to_json_dict() for p in self.phases],
+            "phase_durations_s": {p.name: p.duration_s for p in self.phases},
+            "cycle_time_s": self.cycle_time_s,
+            "c1_joint_velocity_jump": self.c1_joint_velocity_jump,
+            "peak_ee_accel_mps2": self.peak_ee_accel_mps2,
+            "gamma": self.gamma,
+            "max_joint_speed_ratio": self.max_joint_speed_ratio,
+            "max_torque_ratio": self.max_torque_ratio,
+        }
+        if self.peak_grip_force_n is not None:
+            out["peak_grip_force_n"] = self.peak_grip_force_n
+        out["trace_path"] = self.trace_path
+        if self.perception_metrics is not None:
+            out.update(self.perception_metrics.to_json_dict())
+        out["wall_time_s"] = self.wall_time_s
+        return out
+
+
+def trial_record(scenario: Scenario, seed: int, launch: Launch | None, **measured) -> TrialRecord:
+    """The one constructor of a record: what was run from the scenario, what happened as given."""
+    return TrialRecord(
+        seed=int(seed),
+        scenario=scenario.name,
+        planner=scenario.throw.planner,
+        order=scenario.throw.order,
+        mode=scenario.simulation.fidelity,
+        perception=scenario.perception.mode,
+        target_m=_vector(scenario.target_position_m()),
+        launch=launch,
+        **measured,
+    )
+
+
+def error_record(scenario: Scenario, seed: int, message: str, wall_time_s: float | None = None) -> dict:
+    """The JSON record of a trial that raised or whose worker died: SPEC §5
+    fields, nothing measured, `failure.reason = "sim_error"` with `message`."""
+    launch = None
+    with contextlib.suppress(Exception):  # a scenario that cannot even draw its launch still gets a record
+        launch = draw_launch(scenario, seed)
+    rec = trial_record(
+        scenario, seed, launch, failure=FailureRecord(FailureReason.SIM_ERROR, message), wall_time_s=wall_time_s
+    )
+    return rec.to_json_dict()
+
+
+# --------------------------------------------------------------------------
+# A simulated trial.
+
+
+def slip_failure(outcome: MonitorOutcome) -> FailureRecord | None:
+    """`grasp_slip` when the monitor found the grip too weak for the ride
+    (m ‖a − g‖ > 2 μ F_grip; the only place slip is decided)."""
+    slip = outcome.slip
+    if slip is None:
+        return None
+    return FailureRecord(
+        FailureReason.GRASP_SLIP,
+        f"the ball slipped from the grip before release at t = {slip.t_s:.3f} s: the ride needed "
+        f"m‖a − g‖ = {slip.force_n:.2f} N > 2μF_grip = {slip.capacity_n:.2f} N",
+    )
+
+
+def classify_outcome(
+    fsm_failure: FailureRecord | None,
+    error: str | None,
+    landing_error_m: float | None,
+    *,
+    tolerance_m: float,
+    max_time_s: float,
+    slip: FailureRecord | None = None,
+) -> FailureRecord | None:
+    """The trial's failure (SPEC §5) from what it measured, or None.
+
+    A simulator exception outranks everything; then the FSM's own failure;
+    then a grasp slip the monitor measured; a trial that neither failed nor
+    landed ran out of time (`sim_error`); a landing farther than the
+    tolerance is `landing_error`.
+    """
+    if error is not None:
+        return FailureRecord(FailureReason.SIM_ERROR, error)
+    if fsm_failure is not None:
+        return fsm_failure
+    if slip is not None:
+        return slip
+    if landing_error_m is None:
+        return FailureRecord(FailureReason.SIM_ERROR, f"no terminal state by max_time_s = {max_time_s} s")
+    if landing_error_m > tolerance_m:
+        return FailureRecord(
+            FailureReason.LANDING_ERROR,
+            f"landed {landing_error_m * 1000:.1f} mm from the target (tolerance {tolerance_m * 1000:.0f} mm)",
+        )
+    return None
+
+
+def _phases(scenario: Scenario, fsm: FsmState, landing: LandingRecord | None) -> tuple[PhaseRecord, ...]:
+    """PRE_GRASP from detection to t_c, the throw plan's phases, then release and free flight."""
+    out = []
+
+    def add(name, a, b):
+        if a is not None and b is not None and b >= a:
+            out.append(PhaseRecord(name, float(a), float(b)))
+
+    t_end = landing.t_s if landing else None
+    if fsm.t_c_s is not None:
+        add("PRE_GRASP", fsm.t_detect_s, fsm.t_c_s)
+    throw = fsm.throw
+    if throw is not None:
+        for name, a, b in throw.phases:
+            add(name, a, b)
+        t_r = throw.t_release_s
+        ramp = scenario.gripper.release_ramp_s
+        if fsm.mode in (Mode.RELEASE, Mode.POST_RELEASE) or landing:
+            add("RELEASE", t_r, t_r + ramp)
+            add("POST_RELEASE", t_r + ramp, t_end)
+    return tuple(out)
+
+
+def simulated_record(
+    scenario: Scenario,
+    seed: int,
+    launch: Launch,
+    fsm: FsmState,
+    outcome: MonitorOutcome,
+    trace: dict,
+    *,
+    error: str | None,
+    gamma: float | None,
+    max_torque_ratio: float | None,
+    perception: PerceptionRecord,
+    wall_time_s: float | None = None,
+) -> TrialRecord:
+    """The record of a trial that ran: the planner's FSM (its own log), the
+    monitor's outcome (release, landing, slip), the trace's metrics, and what
+    sim/trial.py measured on the plant (γ, torque ratio) and from perception."""
+    target = np.asarray(scenario.target_position_m(), dtype=float)
+    slip = slip_failure(outcome)
+    fsm_failure = None if fsm.failure is None else FailureRecord(fsm.failure, fsm.failure_message)
+    # A slipped ball was confirmed (eq. 1) but not held to release: not caught.
+    caught = fsm.t_c_s is not None and slip is None
+    throw = fsm.throw
+    release = None
+    if throw is not None and outcome.release is not None:
+        q_r = throw.trajectory.position(throw.t_release_s)
+        qd_r = throw.trajectory.velocity(throw.t_release_s)
+        release = ReleaseRecord(
+            t_r_s=float(outcome.release.t_s),
+            q_r=_vector(q_r),
+            qd_r=_vector(qd_r),
+            p_r_m=_vector(kinematics.point_position(q_r) + scenario.base_position_m()),
+            v0_planned_mps=_vector(kinematics.point_velocity(q_r, qd_r)),  # eq. (10)
+            ball_velocity_mps=_vector(outcome.release.ball_velocity_mps),
+        )
+    landing = None
+    landing_error_m = None
+    if outcome.landing is not None:
+        point = np.asarray(outcome.landing.point_m)
+        landing = LandingRecord(point_m=_vector(point), t_s=float(outcome.landing.t_s))
+        landing_error_m = float(np.hypot(*(point[:2] - target[:2])))
+    failure = classify_outcome(
+        fsm_failure, error, landing_error_m,
+        tolerance_m=scenario.target.tolerance_m, max_time_s=scenario.simulation.max_time_s, slip=slip,
+    )
+    cycle_time_s = None
+    if release is not None and fsm.t_detect_s is not None:
+        cycle_time_s = release.t_r_s - fsm.t_detect_s
+
+    t, qd = trace["t_s"], trace["qd_radps"]
+    c1 = peak_accel = None
+    if throw is not None:
+        c1 = trace_metrics.c1_joint_velocity_jump_radps(t, qd, fsm.t_c_s)
+        # Figure 8's peak: over the written throw, after t_c.
+        peak_accel = trace_metrics.peak_ee_acceleration_mps2(trace, fsm.t_c_s, throw.trajectory.end_time_s)
+    return trial_record(
+        scenario, seed, launch,
+        failure=failure,
+        fsm=tuple(FsmEntry(s, t_s) for s, t_s in fsm.log),
+        caught=bool(caught),
+        t_c_s=fsm.t_c_s,
+        q_c=_vector(fsm.q_c),
+        qd_c=_vector(fsm.qd_c),
+        transition_latency_s=fsm.transition_latency_s,
+        release=release,
+        landing=landing,
+        landing_error_m=landing_error_m,
+        success=bool(failure is None and caught),
+        phases=_phases(scenario, fsm, landing),
+        cycle_time_s=cycle_time_s,
+        c1_joint_velocity_jump=c1,
+        peak_ee_accel_mps2=peak_accel,
+        gamma=gamma,
+        max_joint_speed_ratio=float(np.max(np.abs(qd) / VELOCITY_LIMIT_RADPS)) if len(t) else None,
+        max_torque_ratio=max_torque_ratio,
+        peak_grip_force_n=float(outcome.peak_grip_force_n),
+        perception_metrics=perception,
+        trace_path="trace.npz",
+        wall_time_s=wall_time_s,
+    )

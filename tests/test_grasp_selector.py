@@ -1,0 +1,151 @@
+"""The grasp selector's re-planning and commit (systems/grasp_selector.py).
+
+The selector re-plans every `replan_period_s` when the prediction moves the
+planned intercept by REPLAN_SHIFT_M or more, from the arm state its current
+plan has at that instant, and freezes the plan `commit_before_intercept_s`
+before the intercept. Each test fixes the `prediction` input, advances the
+system's own clock and reads `catch_plan` / the selector state.
+"""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from catchthrow.config import load_scenario, with_overrides
+from catchthrow.config.launcher import nominal_launch
+from catchthrow.planning.catch import CatchPlan, plan_catch_for, ready_posture
+from catchthrow.planning.prediction import BallPrediction
+from catchthrow.systems.grasp_selector import REPLAN_SHIFT_M, GraspSelector
+
+SEED = 300
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(scenario_name="default")
+
+
+@pytest.fixture(scope="module")
+def nominal(scenario):
+    launch = nominal_launch(scenario)
+    return BallPrediction(0.0, np.asarray(launch.position_m, float), np.asarray(launch.velocity_mps, float))
+
+
+@pytest.fixture(scope="module")
+def q_ready(scenario, nominal):
+    # As the design derives it (planning/design.py), without computing a whole throw design.
+    return ready_posture(nominal, scenario.base_position_m(), scenario.catch.ready_shoulder_distance_m)
+
+
+def _selector(scenario, q_ready):
+    sel = GraspSelector(catch=scenario.catch, base_m=scenario.base_position_m(), q_ready_rad=q_ready, trial_seed=SEED)
+    sim = Simulator(sel)
+    return sel, sim, sim.get_mutable_context()
+
+
+def _moved(prediction: BallPrediction, dp_m) -> BallPrediction:
+    return BallPrediction(prediction.t0_s, prediction.p0_m + np.asarray(dp_m, float), prediction.v0_mps)
+
+
+def _plan(sel, ctx):
+    return sel.GetOutputPort("catch_plan").Eval(ctx)
+
+
+def test_no_plan_before_a_prediction_then_one_at_the_first_update(scenario, q_ready, nominal):
+    sel, sim, ctx = _selector(scenario, q_ready)
+    sel.GetInputPort("prediction").FixValue(ctx, None)
+    sim.AdvanceTo(2.5 * scenario.catch.replan_period_s)
+    assert _plan(sel, ctx) is None and sel.selector_state(ctx).calls == 0
+    sel.GetInputPort("prediction").FixValue(ctx, nominal)
+    sim.AdvanceTo(3.5 * scenario.catch.replan_period_s)
+    plan = _plan(sel, ctx)
+    assert isinstance(plan, CatchPlan)
+    assert plan.t_plan_s == pytest.approx(3 * scenario.catch.replan_period_s)
+    assert sel.selector_state(ctx).calls == 1
+
+
+def test_a_moved_prediction_is_replanned_after_the_period_from_the_planned_arm_state(scenario, q_ready, nominal):
+    period = scenario.catch.replan_period_s
+    sel, sim, ctx = _selector(scenario, q_ready)
+    sel.GetInputPort("prediction").FixValue(ctx, nominal)
+    sim.AdvanceTo(0.001)
+    first = _plan(sel, ctx)
+    assert isinstance(first, CatchPlan) and first.t_plan_s == 0.0
+    np.testing.assert_allclose(first.p_intercept_m, nominal.position(first.t_intercept_s), atol=1e-9)
+    # The ball turns out 30 mm further along +y: the intercept moves by that much.
+    moved = _moved(nominal, [0.0, 0.03, 0.0])
+    assert np.linalg.norm(moved.position(first.t_intercept_s) - first.p_intercept_m) > REPLAN_SHIFT_M
+    sel.GetInputPort("prediction").FixValue(ctx, moved)
+    # Not before the next re-planning instant.
+    sim.AdvanceTo(period - 0.001)
+    assert _plan(sel, ctx) is first and sel.selector_state(ctx).calls == 1
+    sim.AdvanceTo(period + 0.001)
+    second = _plan(sel, ctx)
+    assert isinstance(second, CatchPlan) and second is not first
+    assert sel.selector_state(ctx).calls == 2
+    assert second.t_plan_s == pytest.approx(period)
+    # On the new prediction, not the old one.
+    np.testing.assert_allclose(second.p_intercept_m, moved.position(second.t_intercept_s), atol=1e-9)
+    assert np.linalg.norm(second.p_intercept_m - nominal.position(second.t_intercept_s)) > 0.02
+    # From where the old plan had the arm at that instant: the reference stays C¹.
+    np.testing.assert_allclose(second.trajectory.position(period), first.trajectory.position(period), atol=1e-9)
+    np.testing.assert_allclose(second.trajectory.velocity(period), first.trajectory.velocity(period), atol=1e-9)
+
+
+def test_a_prediction_change_under_the_replan_shift_keeps_the_plan(scenario, q_ready, nominal):
+    period = scenario.catch.replan_period_s
+    sel, sim, ctx = _selector(scenario, q_ready)
+    sel.GetInputPort("prediction").FixValue(ctx, nominal)
+    sim.AdvanceTo(0.001)
+    first = _plan(sel, ctx)
+    assert isinstance(first, CatchPlan)
+    nudged = _moved(nominal, [0.0, 0.6 * REPLAN_SHIFT_M, 0.0])
+    sel.GetInputPort("prediction").FixValue(ctx, nudged)
+    sim.AdvanceTo(3 * period + 0.001)  # three re-planning instants
+    assert _plan(sel, ctx) is first and sel.selector_state(ctx).calls == 1
+    # Just over the threshold: re-planned at the next instant.
+    sel.GetInputPort("prediction").FixValue(ctx, _moved(nominal, [0.0, 1.6 * REPLAN_SHIFT_M, 0.0]))
+    sim.AdvanceTo(4 * period + 0.001)
+    assert _plan(sel, ctx) is not first and sel.selector_state(ctx).calls == 2
+
+
+def test_the_plan_is_frozen_within_the_commit_time_of_the_intercept(scenario, q_ready, nominal):
+    # A 0.2 s window (default 0.15 s): its first instant is one at which a new
+    # catch motion could still be found, so only the commit keeps the plan
+    # (later, re-planning fails and the selector keeps the plan anyway).
+    scenario = with_overrides(scenario, catch={"commit_before_intercept_s": 0.2})
+    c = scenario.catch
+    period = c.replan_period_s
+    sel, sim, ctx = _selector(scenario, q_ready)
+    sel.GetInputPort("prediction").FixValue(ctx, nominal)
+    sim.AdvanceTo(0.001)
+    plan = _plan(sel, ctx)
+    assert isinstance(plan, CatchPlan)
+    # The first re-planning instant inside the commit window, and the one before it.
+    t_commit = plan.t_intercept_s - c.commit_before_intercept_s
+    k = int(np.ceil(t_commit / period - 1e-9))
+    t_first_frozen = k * period
+    assert t_first_frozen - period < t_commit <= t_first_frozen
+    sim.AdvanceTo(t_first_frozen - 0.001)  # the unchanged prediction kept the plan so far
+    assert _plan(sel, ctx) is plan and sel.selector_state(ctx).calls == 1
+    # Now the ball turns out 30 mm off: outside the commit window this would re-plan...
+    moved = _moved(nominal, [0.0, 0.03, 0.0])
+    assert np.linalg.norm(moved.position(plan.t_intercept_s) - plan.p_intercept_m) > REPLAN_SHIFT_M
+    would_be = plan_catch_for(
+        c,
+        moved,
+        t_now_s=t_first_frozen,
+        q_now_rad=plan.trajectory.position(t_first_frozen),
+        qd_now_radps=plan.trajectory.velocity(t_first_frozen),
+        base_m=scenario.base_position_m(),
+        rng=np.random.default_rng([c.selector_seed, SEED, 1]),
+        q_ready_rad=q_ready,
+    )
+    assert isinstance(would_be, CatchPlan)  # ...and a plan would be found (the premise)
+    assert np.linalg.norm(would_be.p_intercept_m - plan.p_intercept_m) > REPLAN_SHIFT_M
+    # ...but inside it the catch motion is frozen, through the intercept.
+    sel.GetInputPort("prediction").FixValue(ctx, moved)
+    for t in (t_first_frozen + 0.001, t_first_frozen + period + 0.001, plan.t_intercept_s + 0.001):
+        sim.AdvanceTo(t)
+        assert _plan(sel, ctx) is plan, t
+        assert sel.selector_state(ctx).calls == 1
