@@ -24,7 +24,7 @@ from catchthrow.config.launcher import draw_launch, nominal_launch
 from catchthrow.files import atomic_write
 from catchthrow.planning import catch as catch_planner
 from catchthrow.planning.prediction import BallPrediction
-from catchthrow.planning.release import FixedRelease, plan_fixed_release
+from catchthrow.planning.release import FixedRelease, min_speed_release, plan_fixed_release
 from catchthrow.planning.throw import throw_speed_ratio_fn
 
 DESIGN_VERSION = 5
@@ -169,8 +169,14 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
     q_ready = catch_planner.ready_posture(
         _prediction_from_launch(nominal_launch(scenario)), base, scenario.catch.ready_shoulder_distance_m
     )
-    launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(DESIGN_SAMPLES)]
     design = ThrowDesign(q_ready_rad=q_ready, fixed_release=None, catch_states=[])
+    # A target no release state reaches within the allowed joint speed (e.g.
+    # `paper_floor`): say so at once instead of failing every multistart of
+    # the coverage design below (minutes, for the same answer).
+    reachable, _ = min_speed_release(base, scenario.landing_aim_m(), seed=scenario.random_seed)
+    if reachable is None or reachable.speed_fraction > scenario.throw.release_speed_fraction_max:
+        return design
+    launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(DESIGN_SAMPLES)]
     for _ in range(2):
         # The fixed release is the uct design; sequential throws to the same state.
         states = _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, design, "uct"))
