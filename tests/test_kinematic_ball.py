@@ -14,6 +14,17 @@ def _rot_z(angle_rad):
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def test_a_grasp_misses_unless_the_true_ball_is_within_epsilon_c():
+    """Eq. (1) on the truth, strict as in the planner: at ε_c or beyond there is nothing to attach."""
+    p_c = np.array([1.0, 0.2, 0.9])
+    assert kb.grasp_distance_m(p_c + [0.03, 0.0, 0.04], p_c) == pytest.approx(0.05)
+    eps = 0.05
+    assert not kb.grasp_misses(0.0, eps)
+    assert not kb.grasp_misses(0.0499, eps)
+    assert kb.grasp_misses(0.05, eps)
+    assert kb.grasp_misses(0.0515, eps)
+
+
 def test_ride_offset_moves_from_the_catch_point_to_p_GB_with_zero_end_velocities():
     caught = np.array([0.01, 0.05, -0.02])
     close_s = 0.05

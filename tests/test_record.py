@@ -13,7 +13,7 @@ from catchthrow.planning.fsm import FAILURE_REASONS, FsmState, Mode
 from catchthrow.planning.hermite import CubicHermiteTrajectory
 from catchthrow.planning.throw import ThrowPlan
 from catchthrow.sim import record as record_module
-from catchthrow.sim.monitor import EndReason, LandingEvent, MonitorOutcome, ReleaseEvent, SlipEvent
+from catchthrow.sim.monitor import EndReason, LandingEvent, MissedGraspEvent, MonitorOutcome, ReleaseEvent, SlipEvent
 from catchthrow.sim.record import (
     SCHEMA_VERSION,
     FailureRecord,
@@ -96,10 +96,10 @@ def test_the_error_record_of_a_scenario_that_cannot_draw_its_launch_has_no_launc
     assert rec["launch"] is None and rec["failure"] == {"reason": "sim_error", "message": "worker died"}
 
 
-def test_failure_reasons_are_the_seven_of_the_spec_as_plain_strings():
+def test_failure_reasons_are_the_seven_of_the_spec_and_missed_grasp_as_plain_strings():
     assert [r.value for r in FailureReason] == [
         "perception_latency", "workspace_boundary", "config_mismatch", "joint_velocity_limit", "grasp_slip",
-        "landing_error", "sim_error",
+        "missed_grasp", "landing_error", "sim_error",
     ]
     assert FAILURE_REASONS == tuple(FailureReason)
     assert FailureReason.GRASP_SLIP == "grasp_slip" and f"{FailureReason.GRASP_SLIP}" == "grasp_slip"
@@ -191,13 +191,33 @@ def test_a_slip_measured_by_the_monitor_is_grasp_slip_with_force_and_capacity(sc
     assert [f["state"] for f in js["fsm"]] == ["PRE_GRASP", "GRASP_SUCCESS", "THROW"]  # nothing fabricated
 
 
-def test_outcome_classification_ranks_error_then_fsm_then_slip():
+def test_a_grasp_the_monitor_found_empty_is_missed_grasp_and_not_caught(scenario):
+    """The planner confirmed from the estimate (its log says so), the monitor
+    found the true ball 51.5 mm from the grasp point: nothing caught."""
+    fsm = _throw_fsm(mode=Mode.THROW)
+    missed = MissedGraspEvent(t_c_s=T_C_S, distance_m=0.0515, epsilon_c_m=0.05)
+    outcome = MonitorOutcome(release=None, landing=None, slip=None, peak_grip_force_n=0.0,
+                             end_reason=EndReason.MISSED_GRASP, missed_grasp=missed)
+    js = _simulated(scenario, fsm, outcome).to_json_dict()
+    assert js["failure"]["reason"] == "missed_grasp"
+    message = js["failure"]["message"]
+    assert "t_c = 0.500 s" in message and "51.5 mm from the grasp point" in message and "ε_c = 50 mm" in message
+    assert not js["caught"] and not js["success"] and js["release"] is None and js["landing"] is None
+    assert js["t_c_s"] == T_C_S  # when the planner confirmed
+    assert [f["state"] for f in js["fsm"]] == ["PRE_GRASP", "GRASP_SUCCESS", "THROW"]  # nothing fabricated
+
+
+def test_outcome_classification_ranks_error_then_missed_grasp_then_fsm_then_slip():
     kw = {"tolerance_m": 0.041, "max_time_s": 4.0}
     fsm_fail = FailureRecord(FailureReason.CONFIG_MISMATCH, "gap")
     slip = FailureRecord(FailureReason.GRASP_SLIP, "slipped")
+    missed = FailureRecord(FailureReason.MISSED_GRASP, "empty hand")
     assert classify_outcome(None, None, None, slip=slip, **kw) is slip
     assert classify_outcome(fsm_fail, None, None, slip=slip, **kw) is fsm_fail
     assert classify_outcome(None, "RuntimeError: x", None, slip=slip, **kw).reason == FailureReason.SIM_ERROR
+    # Nothing was in the hand: a throw the FSM rejected at t_c is not why the trial failed.
+    assert classify_outcome(fsm_fail, None, None, slip=slip, missed_grasp=missed, **kw) is missed
+    assert classify_outcome(None, "RuntimeError: x", None, missed_grasp=missed, **kw).reason == FailureReason.SIM_ERROR
 
 
 # --- trace readers -----------------------------------------------------------

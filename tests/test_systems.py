@@ -82,11 +82,11 @@ def _planner(scenario, design):
     return planner, sim, sim.get_mutable_context()
 
 
-def _fix(planner, ctx, *, prediction, plan, q, qd, ball_p):
+def _fix(planner, ctx, *, prediction, plan, q, qd):
+    """The planner's three inputs; it sees the ball only through `prediction` (no ball-state input)."""
     planner.GetInputPort("prediction").FixValue(ctx, prediction)
     planner.GetInputPort("catch_plan").FixValue(ctx, plan)
     planner.GetInputPort("iiwa_state").FixValue(ctx, np.concatenate([q, qd]))
-    planner.GetInputPort("ball_state").FixValue(ctx, _ball_state(ball_p, [0, 0, 0]))
 
 
 def _a_plan(q, qd, t_i=0.6):
@@ -100,10 +100,10 @@ def test_planner_idle_until_detected_then_pre_grasp(scenario, design):
     planner, sim, ctx = _planner(scenario, design)
     q = design.q_ready_rad
     far = kinematics.point_position(q) + [1.0, 0, 0]
-    _fix(planner, ctx, prediction=None, plan=None, q=q, qd=np.zeros(7), ball_p=far)
+    _fix(planner, ctx, prediction=None, plan=None, q=q, qd=np.zeros(7))
     sim.AdvanceTo(0.01)
     assert planner.fsm(ctx).mode == Mode.IDLE
-    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=_a_plan(q, np.zeros(7)), q=q, qd=np.zeros(7), ball_p=far)
+    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=_a_plan(q, np.zeros(7)), q=q, qd=np.zeros(7))
     sim.AdvanceTo(0.02)
     assert planner.fsm(ctx).mode == Mode.PRE_GRASP
     # Desired state follows the catch plan.
@@ -116,7 +116,7 @@ def test_planner_fails_with_the_selectors_reason(scenario, design, reason):
     planner, sim, ctx = _planner(scenario, design)
     q = design.q_ready_rad
     far = kinematics.point_position(q) + [1.0, 0, 0]
-    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=NoCatch(reason, "why"), q=q, qd=np.zeros(7), ball_p=far)
+    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=NoCatch(reason, "why"), q=q, qd=np.zeros(7))
     sim.AdvanceTo(0.01)
     fsm = planner.fsm(ctx)
     assert fsm.mode == Mode.FAILED and fsm.failure == reason and fsm.failure_message == "why"
@@ -160,12 +160,14 @@ def test_a_prediction_that_comes_too_late_is_perception_latency(scenario, design
 def test_slip_is_not_decided_again_by_the_planner(scenario, design):
     """Slip is decided once, by the monitor's grip check (sim/kinematic_ball.py,
     tested in test_kinematic_ball.py and test_trial.py): a ball seen away from
-    the hand during THROW does not make the planner fail on its own."""
+    the hand during THROW (the prediction says it fell 0.2 m below the hand)
+    does not make the planner fail on its own."""
     q_c, qd_c = _throwable_catch_state(scenario, design)
     planner, sim, ctx = _confirm(scenario, design, q_c, qd_c)
     assert planner.fsm(ctx).mode == Mode.THROW
     p_held = kinematics.point_position(q_c) + scenario.base_position_m()
-    planner.GetInputPort("ball_state").FixValue(ctx, _ball_state(p_held + [0, 0, -0.2], [0, 0, -2]))
+    t = planner.fsm(ctx).t_c_s
+    planner.GetInputPort("prediction").FixValue(ctx, BallPrediction(t, p_held + [0, 0, -0.2], np.array([0, 0, -2.0])))
     sim.AdvanceTo(0.02)
     fsm = planner.fsm(ctx)
     assert fsm.mode == Mode.THROW and fsm.failure is None
@@ -175,7 +177,8 @@ def test_planner_fails_a_missed_ball(scenario, design):
     planner, sim, ctx = _planner(scenario, design)
     q = design.q_ready_rad
     far = kinematics.point_position(q) + [0.2, 0, 0]
-    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=_a_plan(q, np.zeros(7), t_i=0.05), q=q, qd=np.zeros(7), ball_p=far)
+    # Predicted 200 mm off the hand at t = 0, then falling away: it never comes within ε_c.
+    _fix(planner, ctx, prediction=BallPrediction(0, far, np.zeros(3)), plan=_a_plan(q, np.zeros(7), t_i=0.05), q=q, qd=np.zeros(7))
     sim.AdvanceTo(0.2)
     fsm = planner.fsm(ctx)
     assert fsm.mode == Mode.FAILED and fsm.failure == "workspace_boundary"
@@ -185,7 +188,8 @@ def test_planner_fails_a_missed_ball(scenario, design):
 def _confirm(scenario, design, q_c, qd_c):
     planner, sim, ctx = _planner(scenario, design)
     p_c = kinematics.point_position(q_c) + scenario.base_position_m()
-    _fix(planner, ctx, prediction=BallPrediction(0, p_c, np.zeros(3)), plan=_a_plan(q_c, qd_c), q=q_c, qd=qd_c, ball_p=p_c + [0.03, 0, 0])
+    # The prediction puts the ball on the measured gripper point: eq. (1) holds at once.
+    _fix(planner, ctx, prediction=BallPrediction(0, p_c, np.zeros(3)), plan=_a_plan(q_c, qd_c), q=q_c, qd=qd_c)
     sim.AdvanceTo(0.01)
     return planner, sim, ctx
 
@@ -303,10 +307,10 @@ def test_planner_throws_from_the_measured_state_not_the_planned_intercept(scenar
     p_meas = kinematics.point_position(q_meas) + scenario.base_position_m()
     p_plan = kinematics.point_position(q_plan) + scenario.base_position_m()
     assert np.linalg.norm(p_plan - p_meas) > 0.01  # the two gripper points differ
-    ball = p_meas + [0.03, 0, 0]  # within ε_c of the measured gripper point
+    ball = p_meas + [0.03, 0, 0]  # predicted within ε_c of the measured gripper point
     assert np.linalg.norm(ball - p_meas) < scenario.catch.epsilon_c_m
     _fix(planner, ctx, prediction=BallPrediction(0, ball, np.zeros(3)), plan=_a_plan(q_plan, qd_plan), q=q_meas,
-         qd=qd_meas, ball_p=ball)
+         qd=qd_meas)
     sim.AdvanceTo(0.01)
     fsm = planner.fsm(ctx)
     assert fsm.mode == Mode.THROW, (fsm.failure, fsm.failure_message)

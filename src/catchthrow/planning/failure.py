@@ -1,5 +1,8 @@
 """Why a trial failed: the seven reasons of SPEC §5 (paper Table 5, plus the
-two this reproduction adds: `grasp_slip` and `sim_error`).
+two this reproduction adds: `grasp_slip` and `sim_error`), and
+`missed_grasp`: the planner confirmed the grasp (eq. 1) from what perception
+published, but the true ball was not within ε_c of the hand, so nothing was
+caught (issue 12: the decision never reads the truth, the simulator does).
 
 A `str` Enum, so a reason compares equal to its plain string and
 `json.dumps` writes the plain value: records stay what they were.
@@ -16,6 +19,7 @@ class FailureReason(str, enum.Enum):
     CONFIG_MISMATCH = "config_mismatch"  # the throw cannot cross the gap from q_c to q_r within the limits
     JOINT_VELOCITY_LIMIT = "joint_velocity_limit"  # the catch velocity q̇_c pushes the throw over rated speed
     GRASP_SLIP = "grasp_slip"  # the ride needed more force than the friction grip gives
+    MISSED_GRASP = "missed_grasp"  # confirmed from the estimate, but the true ball was ≥ ε_c from the hand
     LANDING_ERROR = "landing_error"  # landed farther from the target than the tolerance
     SIM_ERROR = "sim_error"  # the simulator raised, the worker died, or no terminal state in time
 

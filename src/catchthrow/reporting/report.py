@@ -57,6 +57,7 @@ REPLAY_FILE = "replay.html"
 FAILURE_ROWS = (
     ("perception_latency", "Perception latency", "Catch", 7),
     ("workspace_boundary", "Workspace boundary", "Catch", 2),
+    ("missed_grasp", "Missed grasp (confirmed from the estimate)", "Catch", None),
     ("config_mismatch", "Config mismatch", "Throw", 7),
     ("joint_velocity_limit", "Jt. velocity limit", "Throw", 2),
     ("grasp_slip", "Grasp slip (paper: unclassified)", "—", 1),

@@ -7,7 +7,10 @@ simulator callback (systems/monitor.py), as in the paper.
 
 With `perception.mode: camera` the RGB-D camera → point cloud → ball tracker
 chain (systems/camera.py, systems/ball_tracker.py) is the predictor; with
-`ground_truth` the true ball state is delivered `delay_s` late.
+`ground_truth` the true ball state is delivered `delay_s` late. The plant's
+ball state feeds the ground-truth predictor and nothing else: the grasp
+selector and the planner see the ball only through the published prediction
+(the monitor, the trace and the metrics read the truth, outside the diagram).
 """
 
 from __future__ import annotations
@@ -93,7 +96,6 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> C
     builder.Connect(predictor.GetOutputPort("prediction"), planner.GetInputPort("prediction"))
     builder.Connect(selector.GetOutputPort("catch_plan"), planner.GetInputPort("catch_plan"))
     builder.Connect(plant.get_state_output_port(station.iiwa), planner.GetInputPort("iiwa_state"))
-    builder.Connect(plant.get_state_output_port(station.ball), planner.GetInputPort("ball_state"))
     if camera is not None:
         builder.Connect(planner.GetOutputPort("fsm"), predictor.GetInputPort("fsm"))
 

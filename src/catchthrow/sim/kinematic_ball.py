@@ -3,6 +3,9 @@
 Numpy only, no Drake: the monitor (sim/monitor.py) reads the gripper frame G
 from the plant, calls these, and writes what they return back into it.
 
+- `grasp_distance_m` / `grasp_misses`: eq. (1) on the TRUE ball at t_c: the
+  planner confirmed from what perception published; the ball is attached
+  only if it really is within ε_c of the hand;
 - `ride_state`: from t_c to t_r the ball rides with the gripper, moved by the
   closing fingers from where it was caught to the ball point p_GB;
 - `grip_force_n` / `grip_capacity_n` / `grip_slips`: the friction grip must
@@ -43,6 +46,19 @@ def point_state(R_WG, p_WG_m, v_WG_mps, w_WG_radps, p_G_m, pd_G_mps=None) -> Bal
     if pd_G_mps is not None:
         v = v + R @ np.asarray(pd_G_mps, dtype=float)
     return BallState(p_m=np.asarray(p_WG_m, dtype=float) + r, v_mps=v)
+
+
+def grasp_distance_m(p_ball_m, p_grasp_m) -> float:
+    """‖p_o − p_c‖ of eq. (1) with the TRUE ball centre p_o and the grasp point
+    p_c (the ball point p_GB of the gripper), both in the world."""
+    return float(np.linalg.norm(np.asarray(p_ball_m, dtype=float) - np.asarray(p_grasp_m, dtype=float)))
+
+
+def grasp_misses(distance_m: float, epsilon_c_m: float) -> bool:
+    """The closing fingers miss the ball when it is not within ε_c of the grasp
+    point (eq. 1 fails on the truth): the planner confirmed from an estimate
+    that was off, and there is nothing to attach."""
+    return not distance_m < epsilon_c_m
 
 
 def ride_offset_in_gripper(p_G_caught_m, p_GB_m, t_since_catch_s: float, close_time_s: float):

@@ -3,6 +3,11 @@
 It logs the trace, and in `kinematic` fidelity it does what the paper's
 monitor does, applying the pure functions of sim/kinematic_ball.py to the
 plant:
+- at the first step after t_c it checks eq. (1) on the TRUE ball
+  (`grasp_misses`): the planner confirmed from what perception published, and
+  if the real ball was not within ε_c of the hand at t_c the fingers close on
+  nothing: the ball is not attached and the simulation ends there (the trial
+  records `missed_grasp`, not caught);
 - from t_c to the end of the throw trajectory it writes the planned arm
   state into the plant (bypassing the inverse dynamics controller);
 - from t_c to t_r the ball rides with the gripper (`ride_state`): the
@@ -44,6 +49,7 @@ class EndReason(str, enum.Enum):
 
     LANDED = "landed"  # the released ball reached the target plane
     SLIPPED = "slipped"  # the held ball slipped from the grip before release
+    MISSED_GRASP = "missed_grasp"  # confirmed from the estimate, but the true ball was not in the hand
     FAILED = "failed"  # the planner's FSM failed
 
 
@@ -67,6 +73,13 @@ class SlipEvent:
 
 
 @dataclass(frozen=True)
+class MissedGraspEvent:
+    t_c_s: float  # the planner's confirmation (eq. 1 on the estimate)
+    distance_m: float  # the TRUE ‖p_o − p_c‖ at t_c
+    epsilon_c_m: float
+
+
+@dataclass(frozen=True)
 class MonitorOutcome:
     """What the monitor measured in one trial."""
 
@@ -75,6 +88,7 @@ class MonitorOutcome:
     slip: SlipEvent | None
     peak_grip_force_n: float  # max m ‖a − g‖ over the ride (0 without a ride)
     end_reason: EndReason | None
+    missed_grasp: MissedGraspEvent | None = None  # set: nothing was attached, the trial ended at t_c
 
 
 class SimulationMonitor:
@@ -99,6 +113,8 @@ class SimulationMonitor:
         self._release: ReleaseEvent | None = None
         self._landing: LandingEvent | None = None
         self._slip: SlipEvent | None = None
+        self._grasp_checked = False
+        self._missed_grasp: MissedGraspEvent | None = None
         self._end_reason: EndReason | None = None
 
     def trace(self) -> dict:
@@ -111,6 +127,7 @@ class SimulationMonitor:
             slip=self._slip,
             peak_grip_force_n=float(self._peak_grip_force_n),
             end_reason=self._end_reason,
+            missed_grasp=self._missed_grasp,
         )
 
     def __call__(self, root_context):
@@ -119,7 +136,10 @@ class SimulationMonitor:
         fsm = h.planner.fsm(h.planner.GetMyContextFromRoot(root_context))
         ctx = plant.GetMyMutableContextFromRoot(self._sim.get_mutable_context())
         station = h.station
-        if fsm.throw is not None and fsm.t_c_s is not None and t > fsm.t_c_s:
+        confirmed = fsm.t_c_s is not None and t > fsm.t_c_s
+        if confirmed and not self._grasp_checked:
+            self._check_grasp(fsm.t_c_s)
+        if confirmed and fsm.throw is not None and self._missed_grasp is None:
             traj = fsm.throw.trajectory
             if t <= traj.end_time_s + SAME_TIME_S:
                 plant.SetPositions(ctx, station.iiwa, traj.position(t))
@@ -129,6 +149,9 @@ class SimulationMonitor:
                 if self._slip is None and t >= fsm.throw.t_release_s - SAME_TIME_S:
                     self._release_ball(ctx, t)
         self._record(ctx, t)
+        if self._missed_grasp is not None:
+            self._end_reason = EndReason.MISSED_GRASP
+            return EventStatus.ReachedTermination(h.diagram, FailureReason.MISSED_GRASP.value)
         if self._slip is not None:
             self._end_reason = EndReason.SLIPPED
             return EventStatus.ReachedTermination(h.diagram, FailureReason.GRASP_SLIP.value)
@@ -149,6 +172,19 @@ class SimulationMonitor:
         X = self._plant.EvalBodyPoseInWorld(ctx, body)
         V = self._plant.EvalBodySpatialVelocityInWorld(ctx, body)
         return X, V
+
+    def _check_grasp(self, t_c_s):
+        """Eq. (1) on the truth, once: is the real ball within ε_c of the grasp
+        point at t_c? Read from the trace sample at t_c, the plant state the
+        planner decided on (this call is one step later). If not, the planner
+        was misled by its estimate and nothing is attached (`missed_grasp`)."""
+        self._grasp_checked = True
+        tr = self._trace
+        i = int(np.argmin(np.abs(np.asarray(tr["t_s"]) - t_c_s)))
+        distance = kinematic_ball.grasp_distance_m(tr["ball_p_m"][i], tr["ee_p_m"][i])
+        eps = self._s.catch.epsilon_c_m
+        if kinematic_ball.grasp_misses(distance, eps):
+            self._missed_grasp = MissedGraspEvent(t_c_s=float(t_c_s), distance_m=distance, epsilon_c_m=eps)
 
     def _ride(self, ctx, t):
         X_WG, V_WG = self._gripper(ctx)

@@ -263,6 +263,21 @@ def slip_failure(outcome: MonitorOutcome) -> FailureRecord | None:
     )
 
 
+def missed_grasp_failure(outcome: MonitorOutcome) -> FailureRecord | None:
+    """`missed_grasp` when the planner confirmed from what perception published
+    but the monitor found the true ball not within ε_c of the hand at t_c
+    (eq. 1 on the truth; the only place this is decided)."""
+    missed = outcome.missed_grasp
+    if missed is None:
+        return None
+    return FailureRecord(
+        FailureReason.MISSED_GRASP,
+        f"the planner confirmed the grasp at t_c = {missed.t_c_s:.3f} s from the estimate, but the true ball was "
+        f"{missed.distance_m * 1000:.1f} mm from the grasp point (ε_c = {missed.epsilon_c_m * 1000:.0f} mm): "
+        f"nothing caught",
+    )
+
+
 def classify_outcome(
     fsm_failure: FailureRecord | None,
     error: str | None,
@@ -271,16 +286,21 @@ def classify_outcome(
     tolerance_m: float,
     max_time_s: float,
     slip: FailureRecord | None = None,
+    missed_grasp: FailureRecord | None = None,
 ) -> FailureRecord | None:
     """The trial's failure (SPEC §5) from what it measured, or None.
 
-    A simulator exception outranks everything; then the FSM's own failure;
-    then a grasp slip the monitor measured; a trial that neither failed nor
-    landed ran out of time (`sim_error`); a landing farther than the
-    tolerance is `landing_error`.
+    A simulator exception outranks everything; then a missed grasp (the true
+    ball was not in the hand at t_c: nothing was caught, so a throw the FSM
+    rejected at t_c is not the reason); then the FSM's own failure; then a
+    grasp slip the monitor measured; a trial that neither failed nor landed
+    ran out of time (`sim_error`); a landing farther than the tolerance is
+    `landing_error`.
     """
     if error is not None:
         return FailureRecord(FailureReason.SIM_ERROR, error)
+    if missed_grasp is not None:
+        return missed_grasp
     if fsm_failure is not None:
         return fsm_failure
     if slip is not None:
@@ -337,9 +357,11 @@ def simulated_record(
     sim/trial.py measured on the plant (γ, torque ratio) and from perception."""
     target = np.asarray(scenario.target_position_m(), dtype=float)
     slip = slip_failure(outcome)
+    missed_grasp = missed_grasp_failure(outcome)
     fsm_failure = None if fsm.failure is None else FailureRecord(fsm.failure, fsm.failure_message)
-    # A slipped ball was confirmed (eq. 1) but not held to release: not caught.
-    caught = fsm.t_c_s is not None and slip is None
+    # A slipped ball was confirmed (eq. 1) but not held to release, a missed
+    # one confirmed from a wrong estimate but never in the hand: not caught.
+    caught = fsm.t_c_s is not None and slip is None and missed_grasp is None
     throw = fsm.throw
     release = None
     if throw is not None and outcome.release is not None:
@@ -362,6 +384,7 @@ def simulated_record(
     failure = classify_outcome(
         fsm_failure, error, landing_error_m,
         tolerance_m=scenario.target.tolerance_m, max_time_s=scenario.simulation.max_time_s, slip=slip,
+        missed_grasp=missed_grasp,
     )
     cycle_time_s = None
     if release is not None and fsm.t_detect_s is not None:

@@ -3,10 +3,15 @@
 A periodic unrestricted update does the transitions; the output ports only
 evaluate what the state holds (the MIT manipulation `Planner` pattern).
 
-Inputs: `prediction`, `catch_plan`, `iiwa_state` (14, measured), `ball_state`
-(13, the ball body's state: the contact check of eq. 1). Whether a held ball
-slips is not decided here: the simulation monitor measures the grip force the
-ride needs and ends the trial (`grasp_slip`, sim/monitor.py).
+Inputs: `prediction` (what perception published), `catch_plan`, `iiwa_state`
+(14, measured). There is no ball-state input: the planner decides from what
+perception published only, so the contact check of eq. (1) and the missed-ball
+check compare the prediction's ball position at the current time with the
+measured gripper point. (With ground-truth perception the prediction is the
+true state `delay_s` late carried forward by eq. 11: exact in free flight.)
+Whether the true ball is in the hand is not decided here, nor whether a held
+ball slips: the simulation monitor checks both on the plant and ends the trial
+(`missed_grasp`, `grasp_slip`, sim/monitor.py).
 Outputs: `iiwa_desired_state` (14), `iiwa_desired_acceleration` (7, the
 reference's q̈: the inverse dynamics controller's feed-forward),
 `desired_width` (1, m), `fsm` (FsmState).
@@ -43,7 +48,6 @@ class MotionPlanner(LeafSystem):
         self._prediction = self.DeclareAbstractInputPort("prediction", AbstractValue.Make(None))
         self._catch_plan = self.DeclareAbstractInputPort("catch_plan", AbstractValue.Make(None))
         self._iiwa_state = self.DeclareVectorInputPort("iiwa_state", BasicVector(14))
-        self._ball_state = self.DeclareVectorInputPort("ball_state", BasicVector(13))
         self._fsm = self.DeclareAbstractState(AbstractValue.Make(FsmState()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(scenario.simulation.time_step_s, 0.0, self._update)
         self.DeclareVectorOutputPort("iiwa_desired_state", BasicVector(14), self._calc_desired)
@@ -88,8 +92,10 @@ class MotionPlanner(LeafSystem):
         x = self._iiwa_state.Eval(context)
         q, qd = np.array(x[:7]), np.array(x[7:])
         p_c = kinematics.point_position(q) + self._base_m
-        p_o = np.array(self._ball_state.Eval(context)[4:7])
-        distance = float(np.linalg.norm(p_o - p_c))
+        # p_o: where perception says the ball is now (its published path at t,
+        # eq. 11), never the plant's ball; no estimate, nothing to confirm.
+        prediction = self._prediction.Eval(context)
+        distance = float("inf") if prediction is None else float(np.linalg.norm(prediction.position(t) - p_c))
         closest = min(fsm.closest_approach_m, distance)
         if distance < self._scenario.catch.epsilon_c_m:  # eq. (1)
             start = time.perf_counter()
@@ -109,7 +115,7 @@ class MotionPlanner(LeafSystem):
             return fsm.fail(
                 t,
                 FailureReason.WORKSPACE_BOUNDARY,
-                f"the ball passed the gripper: closest approach {closest * 1000:.0f} mm > ε_c = "
+                f"the ball passed the gripper: predicted closest approach {closest * 1000:.0f} mm > ε_c = "
                 f"{self._scenario.catch.epsilon_c_m * 1000:.0f} mm "
                 f"(intercept planned at t = {plan.t_intercept_s:.3f} s)",
             )
