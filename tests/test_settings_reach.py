@@ -164,7 +164,7 @@ def _excluded(path: str) -> bool:
 
 def test_key_changes_with_the_ball_and_the_order(default_scenario):
     key = design_key(default_scenario)
-    assert design_key(load_scenario(scenario_text="ball: {radius_m: 0.07}")) != key
+    assert design_key(load_scenario(scenario_text="ball: {radius_m: 0.045}")) != key
     assert design_key(load_scenario(scenario_text="throw: {order: quintic}")) != key
     # The design does not depend on these: they share the cached design.
     assert design_key(load_scenario(scenario_text="perception: {mode: ground_truth}")) == key

@@ -165,6 +165,12 @@ class Gripper:
         friction_coefficient: finger–ball friction (rubber on felt).
             In `kinematic` fidelity the held ball slips when carrying it
             needs more than 2 μ F_grip: m ‖a_ball − g‖ > 2 μ F_grip.
+        preclose_width_m: `dynamic` fidelity: the finger opening while the
+            ball arrives, just above its diameter, so that closing on it
+            takes milliseconds (a 6 m/s ball bounces out of a wide-open
+            hand before 110 mm fingers can close; see README, Fidelity).
+        slip_threshold_m: `dynamic` fidelity: the held ball moving this far
+            relative to the fingers between t_c and t_r is `grasp_slip`.
     """
 
     open_width_m: float = bounded(0.110, 0.0, 0.110, "m (WSG 50 stroke)", low_open=True)
@@ -173,6 +179,8 @@ class Gripper:
     finger_speed_mps: float = bounded(0.42, 0.0, 1.0, "m/s", low_open=True)
     grip_force_n: float = bounded(80.0, 0.0, 80.0, "N (WSG 50)", low_open=True)
     friction_coefficient: float = bounded(0.8, 0.0, 2.0, low_open=True)
+    preclose_width_m: float = bounded(0.080, 0.0, 0.110, "m", low_open=True)
+    slip_threshold_m: float = bounded(0.005, 0.0, 0.1, "m", low_open=True)
 
 
 @dc.dataclass
@@ -306,10 +314,27 @@ class Controller:
 
 @dc.dataclass
 class Simulation:
-    """Args: fidelity ("kinematic"), time_step_s (integration and trace rate), max_time_s."""
+    """How the trial is simulated.
 
-    fidelity: str = one_of("kinematic")
+    Args:
+        fidelity: "kinematic" (the paper's: from t_c the monitor writes the
+            planned arm state, the ball rides with the gripper and its
+            release velocity is set, eq. 10) or "dynamic" (nothing is
+            written after launch: the arm is torque-driven by the inverse
+            dynamics controller within the torque limits, the ball is caught,
+            held and released by contact, and flies and lands in the plant).
+        time_step_s: the control and trace period (planner, controllers'
+            reference, monitor); in `kinematic` also the integration step.
+        plant_time_step_s: `dynamic` only: the discrete plant's step (SAP
+            solver). Contact needs it short: the ball's rebound from the palm
+            is 0.60 / 0.73 / 0.84 at 1 / 0.5 / 0.25 ms from the implicit
+            step's own damping alone (measured; the real ball: 0.75).
+        max_time_s: the trial ends here at the latest.
+    """
+
+    fidelity: str = one_of("kinematic", "dynamic")
     time_step_s: float = bounded(0.001, 1e-4, 0.005, "s")
+    plant_time_step_s: float = bounded(0.0005, 1e-5, 0.002, "s")
     max_time_s: float = bounded(4.0, 0.5, 30.0, "s")
 
 

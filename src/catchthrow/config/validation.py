@@ -79,6 +79,24 @@ def _cross_field_checks(s: Scenario, check_reach: bool) -> None:
         G.closed_width_m < G.open_width_m, "gripper.closed_width_m", G.closed_width_m,
         f"0 ≤ w < open_width_m ({G.open_width_m})",
     )
+    ball_diameter_m = 2 * s.ball.radius_m
+    _require(
+        ball_diameter_m < G.open_width_m, "ball.radius_m", s.ball.radius_m,
+        f"a ball that fits the open gripper: 2 r < open_width_m ({G.open_width_m} m)",
+    )
+    _require(
+        G.closed_width_m < ball_diameter_m, "gripper.closed_width_m", G.closed_width_m,
+        f"narrower than the ball ({ball_diameter_m:.3f} m), so that the closed fingers hold it",
+    )
+    if s.simulation.fidelity == "dynamic":
+        _require(
+            ball_diameter_m < G.preclose_width_m <= G.open_width_m, "gripper.preclose_width_m", G.preclose_width_m,
+            f"between the ball's diameter ({ball_diameter_m:.3f} m) and open_width_m ({G.open_width_m} m)",
+        )
+        _require(
+            s.simulation.plant_time_step_s <= s.simulation.time_step_s, "simulation.plant_time_step_s",
+            s.simulation.plant_time_step_s, f"at most time_step_s ({s.simulation.time_step_s} s)",
+        )
     Th = s.throw
     _require(
         Th.release_offset_s < Th.final_offset_s <= Th.release_offset_s + 3.0,

@@ -7,9 +7,17 @@ inertia, contact dissipation from the restitution:
 `catchthrow.physics.GRAVITY_MPS2`, the one the planners fly the ball with.
 
 `add_station(builder, scenario)` adds plant and scene graph to a builder and
-returns a `Station` with the handles the rest of the diagram needs. In
-`kinematic` fidelity the ball's contact with the robot is filtered out (the
-ball rides kinematically, paper §4A); the floor keeps its contact.
+returns a `Station` with the handles the rest of the diagram needs.
+
+- `kinematic` fidelity: a continuous plant; the ball's contact with the robot
+  is filtered out (the ball rides kinematically, paper §4A); the floor keeps
+  its contact.
+- `dynamic` fidelity: a discrete plant (`simulation.plant_time_step_s`,
+  point contact, Drake's "similar" approximation solved by SAP) in which the
+  ball touches the fingers, the housing (the palm) and the floor; the ball's
+  dissipation is calibrated to the step so that its simulated rebound has
+  the scenario's restitution where the step allows it
+  (`catchthrow.robot.ball_contact`).
 """
 
 from __future__ import annotations
@@ -26,15 +34,18 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import (
+    AddMultibodyPlant,
     AddMultibodyPlantSceneGraph,
     CoulombFriction,
     MultibodyPlant,
+    MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from catchthrow.config import Scenario
 from catchthrow.physics import GRAVITY_MPS2
 from catchthrow.robot import models
+from catchthrow.robot.ball_contact import DISCRETE_CONTACT_APPROXIMATION, BallContact, calibrated_ball_contact
 from catchthrow.robot.models import add_ball, parse_robot
 
 
@@ -45,6 +56,7 @@ class Station:
     iiwa: ModelInstanceIndex
     wsg: ModelInstanceIndex
     ball: ModelInstanceIndex
+    ball_contact: BallContact | None = None  # dynamic fidelity: the calibrated ball contact
 
     @property
     def ball_body(self):
@@ -65,13 +77,25 @@ def _add_static_box(plant, name, size_m, center_m, rgba, collide=True):
 
 
 def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0) -> Station:
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step_s)
+    dynamic = scenario.simulation.fidelity == "dynamic"
+    b = scenario.ball
+    ball_contact = None
+    if dynamic:
+        config = MultibodyPlantConfig(
+            time_step=scenario.simulation.plant_time_step_s,
+            discrete_contact_approximation=DISCRETE_CONTACT_APPROXIMATION,
+            contact_model="point",
+        )
+        plant, scene_graph = AddMultibodyPlant(config, builder)
+        ball_contact = calibrated_ball_contact(b.restitution, scenario.simulation.plant_time_step_s, b.mass_kg, b.radius_m)
+    else:
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step_s)
     plant.set_name("plant")
     # One gravity for planners and plant (Drake's default is also 9.81, but by coincidence).
     plant.mutable_gravity_field().set_gravity_vector(GRAVITY_MPS2)
     iiwa, wsg = parse_robot(plant, scenario.robot.base_height_m)
-    b = scenario.ball
-    ball = add_ball(plant, b.radius_m, b.mass_kg, b.restitution)
+    d = None if ball_contact is None else ball_contact.dissipation_s_per_m
+    ball = add_ball(plant, b.radius_m, b.mass_kg, b.restitution, dissipation_s_per_m=d)
 
     # Floor (top face at z = 0), pedestal, and a flat target marker.
     _add_static_box(plant, "floor", [12.0, 12.0, 0.1], [1.0, 0.0, -0.05], np.array([0.82, 0.82, 0.78, 1.0]))
@@ -121,7 +145,7 @@ def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0) -> Sta
         ball_geometries = GeometrySet(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(models.BALL_BODY, ball)))
         declaration.ExcludeBetween(robot_geometries, ball_geometries)
     scene_graph.collision_filter_manager().Apply(declaration)
-    return Station(plant=plant, scene_graph=scene_graph, iiwa=iiwa, wsg=wsg, ball=ball)
+    return Station(plant=plant, scene_graph=scene_graph, iiwa=iiwa, wsg=wsg, ball=ball, ball_contact=ball_contact)
 
 
 def finger_positions_for_width(width_m: float) -> np.ndarray:
