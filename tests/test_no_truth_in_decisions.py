@@ -73,12 +73,15 @@ def test_no_decision_system_reads_the_plants_ball_state(mode, design):
     h = build_diagram(scenario, design, 300)
     plant = h.station.plant
     iiwa_state = (plant.get_name(), plant.get_state_output_port(h.station.iiwa).get_name())
+    wsg_state = (plant.get_name(), plant.get_state_output_port(h.station.wsg).get_name())
     predictor = h.predictor.get_name()
-    # The planner sees the ball through the published prediction, the arm through its measured state.
+    # The planner sees the ball through the published prediction, the arm and
+    # the fingers through their measured joint states (what a robot senses).
     assert _inputs_of(h, h.planner) == {
         "prediction": (predictor, "prediction"),
         "catch_plan": (h.selector.get_name(), "catch_plan"),
         "iiwa_state": iiwa_state,
+        "wsg_state": wsg_state,
     }
     assert _inputs_of(h, h.selector) == {"prediction": (predictor, "prediction")}
     if mode == "camera":
@@ -122,7 +125,7 @@ def _crossing(p_c_m, t_hit_s, offset_m=(0.0, 0.0, 0.0), v_mps=(-3.0, 0.0, 0.0)):
 def test_the_planner_has_no_ball_state_input(scenario, design):
     planner, _, _ = _planner_sim(scenario, design)
     names = {planner.get_input_port(i).get_name() for i in range(planner.num_input_ports())}
-    assert names == {"prediction", "catch_plan", "iiwa_state"}
+    assert names == {"prediction", "catch_plan", "iiwa_state", "wsg_state"}
 
 
 @pytest.mark.parametrize("t_hit_s", [0.1, 0.13])

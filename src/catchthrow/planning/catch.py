@@ -149,6 +149,7 @@ def plan_catch(
     throw_speed_ratio=None,
     ramp_fraction: float = 0.0,
     approach_tilts_deg=(0.0,),
+    throw_state_delay_s: float = 0.0,
 ) -> CatchPlan | NoCatch:
     """Best reachable intercept from the current planned arm state.
 
@@ -214,7 +215,13 @@ def plan_catch(
             score = ratio + 0.05 * float(np.linalg.norm((ik.q_rad - q_ready_rad) / VELOCITY_LIMIT_RADPS))
             score += TILT_PENALTY_PER_RAD * abs(float(tilt_rad))
             if throw_speed_ratio is not None:
-                throw_ratio = throw_speed_ratio(ik.q_rad, qd_i)
+                # The throw starts where the grasp is confirmed: at the intercept
+                # (eq. 1), or `throw_state_delay_s` later on the follow-through.
+                if throw_state_delay_s > 0.0:
+                    t_c = t_i + throw_state_delay_s
+                    throw_ratio = throw_speed_ratio(traj.position(t_c), traj.velocity(t_c))
+                else:
+                    throw_ratio = throw_speed_ratio(ik.q_rad, qd_i)
                 score += throw_ratio + (THROW_INFEASIBLE_PENALTY if throw_ratio > THROW_RATIO_TARGET else 0.0)
             if score < best_score:
                 best_score = score

@@ -18,7 +18,11 @@ class FailureReason(str, enum.Enum):
     WORKSPACE_BOUNDARY = "workspace_boundary"  # no reachable intercept, or the ball passed the gripper
     CONFIG_MISMATCH = "config_mismatch"  # the throw cannot cross the gap from q_c to q_r within the limits
     JOINT_VELOCITY_LIMIT = "joint_velocity_limit"  # the catch velocity q̇_c pushes the throw over rated speed
-    GRASP_SLIP = "grasp_slip"  # the ride needed more force than the friction grip gives
+    GRASP_SLIP = "grasp_slip"  # kinematic: the ride needed more than the friction grip; dynamic: the ball moved in the hand
+    BOUNCE_OUT = "bounce_out"  # dynamic: the ball touched the hand but left before the grasp held
+    DROP = "drop"  # dynamic: the held ball fell out of the hand before release
+    RELEASE_DISTURBED = "release_disturbed"  # dynamic: the hand touched the ball after release and it missed
+    TORQUE_SATURATED = "torque_saturated"  # dynamic: the arm saturated its torque during the throw and missed
     MISSED_GRASP = "missed_grasp"  # confirmed from the estimate, but the true ball was ≥ ε_c from the hand
     LANDING_ERROR = "landing_error"  # landed farther from the target than the tolerance
     SIM_ERROR = "sim_error"  # the simulator raised, the worker died, or no terminal state in time

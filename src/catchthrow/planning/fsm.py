@@ -29,9 +29,11 @@ class Mode(enum.Enum):
     FAILED = "FAILED"
 
 
-# Every reason a trial can fail for (SPEC §5). The FSM itself fails with the
-# planning ones; the trial adds `grasp_slip` (measured by the monitor),
-# `landing_error` and `sim_error`.
+# Every reason a trial can fail for (SPEC §5, and the dynamic fidelity's
+# physical ones). The FSM itself fails with the planning ones (and
+# `bounce_out` when its fingers close on nothing); the trial adds what the
+# monitor measured on the plant (`grasp_slip`, `missed_grasp`, `drop`,
+# `release_disturbed`, `torque_saturated`), `landing_error` and `sim_error`.
 FAILURE_REASONS = tuple(FailureReason)
 
 
@@ -49,6 +51,7 @@ class FsmState:
     failure: FailureReason | None = None
     failure_message: str | None = None
     closest_approach_m: float = field(default=float("inf"))
+    t_close_s: float | None = None  # dynamic fidelity: when the fingers began closing on the arriving ball
 
     def __deepcopy__(self, memo):
         # Immutable by construction (frozen, replaced on change, arrays never
@@ -61,5 +64,5 @@ class FsmState:
         return replace(self, mode=mode, log=self.log + ((mode.value, float(t_s)),), **changes)
 
     def fail(self, t_s: float, reason: FailureReason, message: str) -> "FsmState":
-        # FailureReason(...) raises on anything that is not one of the seven.
+        # FailureReason(...) raises on anything that is not a FailureReason value.
         return self.enter(Mode.FAILED, t_s, failure=FailureReason(reason), failure_message=message)

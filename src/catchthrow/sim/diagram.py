@@ -48,6 +48,27 @@ class CatchThrowDiagram:
     camera: Camera | None = None
 
 
+# Dynamic fidelity: the grasp is confirmed when the fingers stall on the ball,
+# about this long after the planned intercept (measured: 19 ms on seed 300,
+# ground truth; the fingers reach the ball at the intercept, then squeeze it
+# at finger speed until they stall).
+DYNAMIC_CONFIRMATION_DELAY_S = 0.020
+
+
+def finger_gains(scenario: Scenario) -> dict:
+    """The finger PD. Kinematic: the paper's soft PD (the ball rides without
+    contact). Dynamic: stiff enough that the fingers follow the planner's
+    closing ramp within a millimetre and squeeze the ball hard once closed on
+    it (measured: about 49 N per finger at rest with a 56 mm command — the
+    soft ball gives way, so the 80 N limit is reached only in transients;
+    friction then carries ~87 N against the ~2 N a throw needs), damped
+    (ζ ≈ 0.6 for a 50 g finger), and fast enough to clear the ball in the
+    10 ms release ramp."""
+    if scenario.simulation.fidelity == "dynamic":
+        return {"kp_npm": 2.0e4, "kd_nspm": 40.0}
+    return {}
+
+
 def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> CatchThrowDiagram:
     """The whole diagram for one trial of `scenario` with its offline throw
     `design` (`planning.design.load_design`); `trial_seed` seeds the grasp
@@ -86,6 +107,7 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> C
             q_ready_rad=design.q_ready_rad,
             trial_seed=trial_seed,
             throw_speed_ratio=throw_speed_ratio_fn(scenario, design),
+            confirmation_delay_s=DYNAMIC_CONFIRMATION_DELAY_S if scenario.simulation.fidelity == "dynamic" else 0.0,
         ),
     )
     builder.Connect(predictor.GetOutputPort("prediction"), selector.GetInputPort("prediction"))
@@ -96,6 +118,8 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> C
     builder.Connect(predictor.GetOutputPort("prediction"), planner.GetInputPort("prediction"))
     builder.Connect(selector.GetOutputPort("catch_plan"), planner.GetInputPort("catch_plan"))
     builder.Connect(plant.get_state_output_port(station.iiwa), planner.GetInputPort("iiwa_state"))
+    # The fingers' measured joint state: what the hand senses (the dynamic grasp confirmation).
+    builder.Connect(plant.get_state_output_port(station.wsg), planner.GetInputPort("wsg_state"))
     if camera is not None:
         builder.Connect(planner.GetOutputPort("fsm"), predictor.GetInputPort("fsm"))
 
@@ -117,7 +141,7 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> C
     builder.Connect(torque_limit.get_output_port(), plant.get_actuation_input_port(station.iiwa))
 
     gripper = builder.AddNamedSystem(
-        "gripper_controller", GripperController(force_limit_n=scenario.gripper.grip_force_n)
+        "gripper_controller", GripperController(force_limit_n=scenario.gripper.grip_force_n, **finger_gains(scenario))
     )
     builder.Connect(planner.GetOutputPort("desired_width"), gripper.GetInputPort("desired_width"))
     builder.Connect(plant.get_state_output_port(station.wsg), gripper.GetInputPort("wsg_state"))

@@ -39,6 +39,7 @@ from pydrake.systems.framework import EventStatus
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.robot import kinematics
+from catchthrow.robot.limits import TORQUE_LIMIT_NM
 from catchthrow.sim import kinematic_ball
 from catchthrow.sim.trace import SAME_TIME_S, TRACE_FIELDS
 
@@ -50,13 +51,15 @@ class EndReason(str, enum.Enum):
     LANDED = "landed"  # the released ball reached the target plane
     SLIPPED = "slipped"  # the held ball slipped from the grip before release
     MISSED_GRASP = "missed_grasp"  # confirmed from the estimate, but the true ball was not in the hand
+    DROPPED = "dropped"  # dynamic: the held ball left the hand before release
     FAILED = "failed"  # the planner's FSM failed
 
 
 @dataclass(frozen=True)
 class ReleaseEvent:
-    t_s: float  # t_r as simulated
-    ball_velocity_mps: np.ndarray  # (3,) eq. (10), as set on the ball
+    t_s: float  # t_r as simulated (dynamic: when the fingers let go of the ball)
+    ball_velocity_mps: np.ndarray  # (3,) kinematic: eq. (10), as set on the ball; dynamic: as simulated
+    ball_position_m: np.ndarray | None = None  # dynamic: where the ball was when let go (kinematic: p_GB at q_r)
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,23 @@ class MissedGraspEvent:
 
 
 @dataclass(frozen=True)
+class ContactMeasurements:
+    """Dynamic fidelity: what the contact simulation did, measured on the plant
+    (nothing is written; these are the physics' own results)."""
+
+    touched_hand: bool  # the ball touched the gripper (fingers or palm) at some point
+    peak_contact_force_n: float  # largest ball–robot contact force
+    ball_slip_in_hand_m: float | None  # max motion of the ball in the gripper frame from t_c to t_r
+    drop_t_s: float | None  # the held ball left the hand before release
+    disturbed_t_s: float | None  # first ball–robot contact after separation
+    tracking_error_at_release_rad: float | None  # max_j |q_j(t_r) − q_r,j|
+    peak_torque_demand_ratio: np.ndarray  # (7,) max |τ_cmd,j| / τ_max,j before the saturation
+    torque_saturation_s: float  # time with some joint's demand above its limit
+    torque_saturation_in_throw_s: float  # ... of it between t_c and t_r
+    restitution_simulated: float | None  # the ball's rebound the plant simulates (calibration)
+
+
+@dataclass(frozen=True)
 class MonitorOutcome:
     """What the monitor measured in one trial."""
 
@@ -89,6 +109,7 @@ class MonitorOutcome:
     peak_grip_force_n: float  # max m ‖a − g‖ over the ride (0 without a ride)
     end_reason: EndReason | None
     missed_grasp: MissedGraspEvent | None = None  # set: nothing was attached, the trial ended at t_c
+    contact: ContactMeasurements | None = None  # dynamic fidelity only
 
 
 class SimulationMonitor:
@@ -116,6 +137,23 @@ class SimulationMonitor:
         self._grasp_checked = False
         self._missed_grasp: MissedGraspEvent | None = None
         self._end_reason: EndReason | None = None
+        # Dynamic fidelity: the contact simulation is observed, never written.
+        self._dynamic = scenario.simulation.fidelity == "dynamic"
+        station = handles.station
+        plant = self._plant
+        self._ball_body_index = station.ball_body.index()
+        self._robot_body_indices = {int(b) for inst in (station.iiwa, station.wsg) for b in plant.GetBodyIndices(inst)}
+        self._p_G_hold_m: np.ndarray | None = None
+        self._touched = False
+        self._peak_contact_force_n = 0.0
+        self._slip_max_m = 0.0
+        self._drop_t_s: float | None = None
+        self._disturbed_t_s: float | None = None
+        self._tracking_error_rad: float | None = None
+        self._torque_peak_ratio = np.zeros(7)
+        self._saturation_s = 0.0
+        self._saturation_throw_s = 0.0
+        self._t_prev_s: float | None = None
 
     def trace(self) -> dict:
         return {k: np.asarray(v) for k, v in self._trace.items()}
@@ -128,6 +166,22 @@ class SimulationMonitor:
             peak_grip_force_n=float(self._peak_grip_force_n),
             end_reason=self._end_reason,
             missed_grasp=self._missed_grasp,
+            contact=self._contact_measurements() if self._dynamic else None,
+        )
+
+    def _contact_measurements(self) -> ContactMeasurements:
+        bc = self._h.station.ball_contact
+        return ContactMeasurements(
+            touched_hand=self._touched,
+            peak_contact_force_n=float(self._peak_contact_force_n),
+            ball_slip_in_hand_m=None if self._p_G_hold_m is None else float(self._slip_max_m),
+            drop_t_s=self._drop_t_s,
+            disturbed_t_s=self._disturbed_t_s,
+            tracking_error_at_release_rad=self._tracking_error_rad,
+            peak_torque_demand_ratio=self._torque_peak_ratio.copy(),
+            torque_saturation_s=float(self._saturation_s),
+            torque_saturation_in_throw_s=float(self._saturation_throw_s),
+            restitution_simulated=None if bc is None else float(bc.restitution),
         )
 
     def __call__(self, root_context):
@@ -136,6 +190,8 @@ class SimulationMonitor:
         fsm = h.planner.fsm(h.planner.GetMyContextFromRoot(root_context))
         ctx = plant.GetMyMutableContextFromRoot(self._sim.get_mutable_context())
         station = h.station
+        if self._dynamic:
+            return self._observe(root_context, ctx, t, fsm)
         confirmed = fsm.t_c_s is not None and t > fsm.t_c_s
         if confirmed and not self._grasp_checked:
             self._check_grasp(fsm.t_c_s)
@@ -164,6 +220,77 @@ class SimulationMonitor:
             self._end_reason = EndReason.FAILED
             return EventStatus.ReachedTermination(h.diagram, _failure_name(fsm))
         return EventStatus.Succeeded()
+
+    # --- dynamic fidelity: observe the contact simulation --------------------
+    def _observe(self, root_context, ctx, t, fsm: FsmState):
+        """Measure what the plant did this step; end the trial at landing, a
+        drop or the FSM's failure. No state of the plant is written."""
+        h = self._h
+        self._record(ctx, t)
+        force_n = self._ball_robot_contact_force_n(ctx)
+        in_contact = force_n > 0.0
+        self._touched |= in_contact
+        self._peak_contact_force_n = max(self._peak_contact_force_n, force_n)
+        dt = 0.0 if self._t_prev_s is None else t - self._t_prev_s
+        self._t_prev_s = t
+        self._audit_torque(root_context, t, dt, fsm)
+        throw = fsm.throw
+        if throw is not None and fsm.t_c_s is not None and t >= fsm.t_c_s and self._release is None:
+            X_WG, _ = self._gripper(ctx)
+            p_G = X_WG.inverse().multiply(self._plant.EvalBodyPoseInWorld(ctx, h.station.ball_body).translation())
+            if self._p_G_hold_m is None:
+                self._p_G_hold_m = p_G
+            moved_m = float(np.linalg.norm(p_G - self._p_G_hold_m))
+            if t < throw.t_release_s:
+                self._slip_max_m = max(self._slip_max_m, moved_m)
+                if moved_m > self._s.ball.radius_m:  # the ball is no longer between the fingers
+                    self._drop_t_s = float(t)
+                    self._end_reason = EndReason.DROPPED
+                    return EventStatus.ReachedTermination(h.diagram, FailureReason.DROP.value)
+            else:
+                if self._tracking_error_rad is None:
+                    q = self._plant.GetPositions(ctx, h.station.iiwa)
+                    self._tracking_error_rad = float(np.max(np.abs(q - throw.q_r_rad)))
+                if not in_contact:  # the fingers have let go: the ball flies from here
+                    ball = h.station.ball_body
+                    v = self._plant.EvalBodySpatialVelocityInWorld(ctx, ball).translational()
+                    p = self._plant.EvalBodyPoseInWorld(ctx, ball).translation()
+                    self._release = ReleaseEvent(t_s=float(t), ball_velocity_mps=v.copy(), ball_position_m=p.copy())
+        elif self._release is not None and in_contact and self._disturbed_t_s is None:
+            self._disturbed_t_s = float(t)
+        if self._release is not None and self._landing is None:
+            self._check_landing()
+        if self._landing is not None:
+            self._end_reason = EndReason.LANDED
+            return EventStatus.ReachedTermination(h.diagram, "landed")
+        if fsm.mode == Mode.FAILED:
+            self._end_reason = EndReason.FAILED
+            return EventStatus.ReachedTermination(h.diagram, _failure_name(fsm))
+        return EventStatus.Succeeded()
+
+    def _ball_robot_contact_force_n(self, ctx) -> float:
+        """Largest contact force between the ball and any body of the robot now (0: no contact)."""
+        results = self._plant.get_contact_results_output_port().Eval(ctx)
+        ball = self._ball_body_index
+        peak = 0.0
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            a, b = info.bodyA_index(), info.bodyB_index()
+            if (a == ball and int(b) in self._robot_body_indices) or (b == ball and int(a) in self._robot_body_indices):
+                peak = max(peak, float(np.linalg.norm(info.contact_force())))
+        return peak
+
+    def _audit_torque(self, root_context, t, dt, fsm: FsmState):
+        """The inverse dynamics controller's demand before the torque limit: its peak per joint and how long
+        some joint asked for more than its rated torque (the Saturation block then cut it to the limit)."""
+        controller = self._h.controller
+        tau = controller.get_output_port_control().Eval(controller.GetMyContextFromRoot(root_context))
+        ratio = np.abs(tau) / TORQUE_LIMIT_NM
+        self._torque_peak_ratio = np.maximum(self._torque_peak_ratio, ratio)
+        if np.any(ratio > 1.0):
+            self._saturation_s += dt
+            if fsm.throw is not None and fsm.t_c_s is not None and fsm.t_c_s <= t <= fsm.throw.t_release_s:
+                self._saturation_throw_s += dt
 
     # --- kinematic ball handling ------------------------------------------
     def _gripper(self, ctx):

@@ -141,6 +141,34 @@ class PerceptionRecord:
 
 
 @dataclass(frozen=True)
+class ContactRecord:
+    """Dynamic fidelity: what contact physics did (kinematic records have none of these keys)."""
+
+    peak_contact_force_n: float
+    ball_slip_in_hand_mm: float | None  # max motion of the ball in the gripper frame, t_c → t_r
+    release_velocity_error_mps: float | None  # ‖ball velocity when let go − J_v(q_r) q̇_r‖ (eq. 10 as planned)
+    tracking_error_at_release_rad: float | None  # max_j |q_j(t_r) − q_r,j|
+    peak_torque_demand_ratio: Vector  # (7,) max |τ_cmd,j| / τ_max,j, before the saturation
+    torque_saturation_s: float  # time some joint's demand exceeded its rated torque (then cut to it)
+    ball_restitution_simulated: float | None  # the ball's rebound in this plant (calibrated to its step)
+    touched_hand: bool
+    release_disturbed_t_s: float | None  # first contact after the ball was let go
+
+    def to_json_dict(self) -> dict:
+        return {
+            "peak_contact_force_n": self.peak_contact_force_n,
+            "ball_slip_in_hand_mm": self.ball_slip_in_hand_mm,
+            "release_velocity_error_mps": self.release_velocity_error_mps,
+            "tracking_error_at_release_rad": self.tracking_error_at_release_rad,
+            "peak_torque_demand_ratio": _list(self.peak_torque_demand_ratio),
+            "torque_saturation_s": self.torque_saturation_s,
+            "ball_restitution_simulated": self.ball_restitution_simulated,
+            "touched_hand": self.touched_hand,
+            "release_disturbed_t_s": self.release_disturbed_t_s,
+        }
+
+
+@dataclass(frozen=True)
 class TrialRecord:
     """One trial (SPEC §5). Build it with `trial_record`; write it with `to_json_dict`."""
 
@@ -174,6 +202,7 @@ class TrialRecord:
     max_torque_ratio: float | None = None
     # Only a simulated trial measures these; an error record has no such keys.
     peak_grip_force_n: float | None = None
+    contact_metrics: ContactRecord | None = None  # dynamic fidelity only
     perception_metrics: PerceptionRecord | None = None
     trace_path: str | None = None
     wall_time_s: float | None = None
@@ -212,6 +241,8 @@ class TrialRecord:
         }
         if self.peak_grip_force_n is not None:
             out["peak_grip_force_n"] = self.peak_grip_force_n
+        if self.contact_metrics is not None:
+            out.update(self.contact_metrics.to_json_dict())
         out["trace_path"] = self.trace_path
         if self.perception_metrics is not None:
             out.update(self.perception_metrics.to_json_dict())
@@ -276,6 +307,61 @@ def missed_grasp_failure(outcome: MonitorOutcome) -> FailureRecord | None:
         f"{missed.distance_m * 1000:.1f} mm from the grasp point (ε_c = {missed.epsilon_c_m * 1000:.0f} mm): "
         f"nothing caught",
     )
+
+
+def contact_failure(
+    fsm_failure: FailureRecord | None, contact, landing_error_m: float | None, scenario: Scenario
+) -> FailureRecord | None:
+    """Dynamic fidelity: the physical cause of a failed trial, from what the
+    contact simulation measured (each with its measured quantity), or the
+    FSM's own failure refined by it, or None when no physical cause applies.
+
+    A catch the FSM gave up on: `bounce_out` when the ball touched the hand
+    (it left before the grasp held), `workspace_boundary` when it never did.
+    A trial that missed the target after the catch: `drop`, then
+    `grasp_slip` (the ball moved in the hand by more than
+    `gripper.slip_threshold_m`), `release_disturbed`, `torque_saturated`;
+    none of them: `landing_error` (decided by the caller).
+    """
+    if contact is None:
+        return fsm_failure
+    if fsm_failure is not None:
+        if fsm_failure.reason in (FailureReason.BOUNCE_OUT, FailureReason.WORKSPACE_BOUNDARY):
+            if contact.touched_hand:
+                return FailureRecord(
+                    FailureReason.BOUNCE_OUT,
+                    f"the ball touched the hand (peak contact force {contact.peak_contact_force_n:.0f} N) "
+                    f"but left before the grasp held ({fsm_failure.message})",
+                )
+            if fsm_failure.reason == FailureReason.BOUNCE_OUT:
+                return FailureRecord(FailureReason.WORKSPACE_BOUNDARY, f"the ball never touched the hand ({fsm_failure.message})")
+        return fsm_failure
+    if contact.drop_t_s is not None:
+        return FailureRecord(
+            FailureReason.DROP, f"the held ball fell out of the hand at t = {contact.drop_t_s:.3f} s, before release"
+        )
+    if landing_error_m is not None and landing_error_m <= scenario.target.tolerance_m:
+        return None
+    slip_m = contact.ball_slip_in_hand_m
+    if slip_m is not None and slip_m > scenario.gripper.slip_threshold_m:
+        return FailureRecord(
+            FailureReason.GRASP_SLIP,
+            f"the ball moved {slip_m * 1000:.1f} mm in the hand during the throw "
+            f"(> {scenario.gripper.slip_threshold_m * 1000:.0f} mm)",
+        )
+    if contact.disturbed_t_s is not None:
+        return FailureRecord(
+            FailureReason.RELEASE_DISTURBED,
+            f"the hand touched the ball again at t = {contact.disturbed_t_s:.3f} s, after letting it go",
+        )
+    if contact.torque_saturation_in_throw_s > 0:
+        worst = int(np.argmax(contact.peak_torque_demand_ratio))
+        return FailureRecord(
+            FailureReason.TORQUE_SATURATED,
+            f"the throw asked joint {worst + 1} for {contact.peak_torque_demand_ratio[worst]:.2f}x its rated torque; "
+            f"saturated for {contact.torque_saturation_in_throw_s * 1000:.0f} ms between t_c and t_r",
+        )
+    return None
 
 
 def classify_outcome(
@@ -361,26 +447,37 @@ def simulated_record(
     fsm_failure = None if fsm.failure is None else FailureRecord(fsm.failure, fsm.failure_message)
     # A slipped ball was confirmed (eq. 1) but not held to release, a missed
     # one confirmed from a wrong estimate but never in the hand: not caught.
+    contact = outcome.contact
     caught = fsm.t_c_s is not None and slip is None and missed_grasp is None
+    if contact is not None:
+        caught = caught and contact.drop_t_s is None
     throw = fsm.throw
     release = None
+    release_velocity_error = None
     if throw is not None and outcome.release is not None:
         q_r = throw.trajectory.position(throw.t_release_s)
         qd_r = throw.trajectory.velocity(throw.t_release_s)
+        v0_planned = kinematics.point_velocity(q_r, qd_r)  # eq. (10)
+        p_r = outcome.release.ball_position_m
+        if p_r is None:  # kinematic: the ball is let go at p_GB of q_r
+            p_r = kinematics.point_position(q_r) + scenario.base_position_m()
         release = ReleaseRecord(
             t_r_s=float(outcome.release.t_s),
             q_r=_vector(q_r),
             qd_r=_vector(qd_r),
-            p_r_m=_vector(kinematics.point_position(q_r) + scenario.base_position_m()),
-            v0_planned_mps=_vector(kinematics.point_velocity(q_r, qd_r)),  # eq. (10)
+            p_r_m=_vector(p_r),
+            v0_planned_mps=_vector(v0_planned),
             ball_velocity_mps=_vector(outcome.release.ball_velocity_mps),
         )
+        release_velocity_error = float(np.linalg.norm(np.asarray(outcome.release.ball_velocity_mps) - v0_planned))
     landing = None
     landing_error_m = None
     if outcome.landing is not None:
         point = np.asarray(outcome.landing.point_m)
         landing = LandingRecord(point_m=_vector(point), t_s=float(outcome.landing.t_s))
         landing_error_m = float(np.hypot(*(point[:2] - target[:2])))
+    if contact is not None and error is None:
+        fsm_failure = contact_failure(fsm_failure, contact, landing_error_m, scenario)
     failure = classify_outcome(
         fsm_failure, error, landing_error_m,
         tolerance_m=scenario.target.tolerance_m, max_time_s=scenario.simulation.max_time_s, slip=slip,
@@ -417,6 +514,17 @@ def simulated_record(
         max_joint_speed_ratio=float(np.max(np.abs(qd) / VELOCITY_LIMIT_RADPS)) if len(t) else None,
         max_torque_ratio=max_torque_ratio,
         peak_grip_force_n=float(outcome.peak_grip_force_n),
+        contact_metrics=None if contact is None else ContactRecord(
+            peak_contact_force_n=contact.peak_contact_force_n,
+            ball_slip_in_hand_mm=None if contact.ball_slip_in_hand_m is None else contact.ball_slip_in_hand_m * 1e3,
+            release_velocity_error_mps=release_velocity_error,
+            tracking_error_at_release_rad=contact.tracking_error_at_release_rad,
+            peak_torque_demand_ratio=_vector(contact.peak_torque_demand_ratio),
+            torque_saturation_s=contact.torque_saturation_s,
+            ball_restitution_simulated=contact.restitution_simulated,
+            touched_hand=contact.touched_hand,
+            release_disturbed_t_s=contact.disturbed_t_s,
+        ),
         perception_metrics=perception,
         trace_path="trace.npz",
         wall_time_s=wall_time_s,

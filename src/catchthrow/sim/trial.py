@@ -61,7 +61,8 @@ def run_trial(scenario: Scenario, seed: int) -> TrialResult:
     ctx = plant.GetMyMutableContextFromRoot(root)
     plant.SetPositions(ctx, station.iiwa, design.q_ready_rad)
     plant.SetVelocities(ctx, station.iiwa, np.zeros(7))
-    half = scenario.gripper.open_width_m / 2
+    g = scenario.gripper
+    half = (g.preclose_width_m if scenario.simulation.fidelity == "dynamic" else g.open_width_m) / 2
     plant.SetPositions(ctx, station.wsg, [half, half])
     plant.SetFreeBodyPose(ctx, station.ball_body, RigidTransform(launch.position_m))
     plant.SetFreeBodySpatialVelocity(ctx, station.ball_body, SpatialVelocity(np.zeros(3), launch.velocity_mps))

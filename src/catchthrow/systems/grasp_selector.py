@@ -36,12 +36,20 @@ class SelectorState:
 
 
 class GraspSelector(LeafSystem):
-    def __init__(self, *, catch: Catch, base_m, q_ready_rad, trial_seed: int, throw_speed_ratio=None):
+    def __init__(
+        self, *, catch: Catch, base_m, q_ready_rad, trial_seed: int, throw_speed_ratio=None,
+        confirmation_delay_s: float = 0.0,
+    ):
         """`throw_speed_ratio(q_c, q̇_c)`: the peak joint-speed ratio of the
         throw the planner would build from that catch state (None: ignore
-        the throw when choosing the intercept)."""
+        the throw when choosing the intercept). `confirmation_delay_s`: how
+        long after the intercept the grasp is confirmed (0 for eq. 1's
+        proximity trigger; the dynamic fidelity confirms when the fingers
+        stall on the ball), so the throw is judged from the state it will
+        start from."""
         super().__init__()
         self._throw_speed_ratio = throw_speed_ratio
+        self._confirmation_delay_s = float(confirmation_delay_s)
         self._cfg = catch
         self._base_m = np.asarray(base_m, float)
         self._q_ready = np.asarray(q_ready_rad, float)
@@ -80,6 +88,7 @@ class GraspSelector(LeafSystem):
             rng=rng,
             q_ready_rad=self._q_ready,
             throw_speed_ratio=self._throw_speed_ratio,
+            throw_state_delay_s=self._confirmation_delay_s,
         )
         if isinstance(new, NoCatch) and isinstance(plan, CatchPlan):
             new = plan  # keep the plan we have rather than give up

@@ -15,6 +15,24 @@ ball slips: the simulation monitor checks both on the plant and ends the trial
 Outputs: `iiwa_desired_state` (14), `iiwa_desired_acceleration` (7, the
 reference's q̈: the inverse dynamics controller's feed-forward),
 `desired_width` (1, m), `fsm` (FsmState).
+
+In `dynamic` fidelity the grasp is made by contact, and confirmed from what
+a real hand senses (input `wsg_state`, 4: the finger joints' positions and
+velocities):
+- the fingers wait pre-closed at `gripper.preclose_width_m`, just above the
+  ball's diameter;
+- they start closing, at `gripper.finger_speed_mps` each, so that they reach
+  the ball's surface as the predicted ball passes the finger tips (closing
+  timed from the prediction, not from a proximity trigger: from a wide-open
+  hand a 6 m/s ball is gone before the fingers arrive). Timed for the grasp
+  point instead, the friction of the still-closing fingers stops the ball
+  33–38 mm short of p_GB, towards the palm (measured on the gripper alone),
+  and the fixed release state, planned for p_GB (eq. 10), then misses by
+  ~150 mm;
+- GRASP_SUCCESS (t_c, the measured q_c, q̇_c) when the fingers stall on the
+  ball: the opening stops shrinking while still wider than
+  `closed_width_m` + STALL_MARGIN_M, and the predicted path came within ε_c
+  of the hand. Fingers that close fully have closed on nothing: `bounce_out`.
 """
 
 from __future__ import annotations
@@ -32,10 +50,22 @@ from catchthrow.planning.design import ThrowDesign
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.planning.throw import ThrowRejected, plan_throw
-from catchthrow.robot import kinematics
+from catchthrow.robot import kinematics, models
 
 # A ball that has not been caught this long after the planned intercept is gone.
 MISS_GRACE_S = 0.08
+# Dynamic fidelity: the fingers have stalled on something when the opening
+# shrinks slower than this, while at least this much wider than fully closed.
+STALL_SPEED_MPS = 0.02
+STALL_MARGIN_M = 0.004
+
+
+def close_lead_s(scenario: Scenario) -> float:
+    """How long before the planned intercept the fingers start closing, so
+    that from the pre-closed opening they reach the ball's surface
+    (each finger at `finger_speed_mps`) as the ball reaches the grasp point."""
+    g = scenario.gripper
+    return (g.preclose_width_m - 2 * scenario.ball.radius_m) / 2 / g.finger_speed_mps
 
 
 class MotionPlanner(LeafSystem):
@@ -48,6 +78,9 @@ class MotionPlanner(LeafSystem):
         self._prediction = self.DeclareAbstractInputPort("prediction", AbstractValue.Make(None))
         self._catch_plan = self.DeclareAbstractInputPort("catch_plan", AbstractValue.Make(None))
         self._iiwa_state = self.DeclareVectorInputPort("iiwa_state", BasicVector(14))
+        self._dynamic = scenario.simulation.fidelity == "dynamic"
+        self._close_lead_s = close_lead_s(scenario)
+        self._wsg_state = self.DeclareVectorInputPort("wsg_state", BasicVector(4))
         self._fsm = self.DeclareAbstractState(AbstractValue.Make(FsmState()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(scenario.simulation.time_step_s, 0.0, self._update)
         self.DeclareVectorOutputPort("iiwa_desired_state", BasicVector(14), self._calc_desired)
@@ -97,7 +130,13 @@ class MotionPlanner(LeafSystem):
         prediction = self._prediction.Eval(context)
         distance = float("inf") if prediction is None else float(np.linalg.norm(prediction.position(t) - p_c))
         closest = min(fsm.closest_approach_m, distance)
-        if distance < self._scenario.catch.epsilon_c_m:  # eq. (1)
+        if self._dynamic:
+            fsm, confirmed = self._dynamic_grasp(context, fsm, plan, closest, t)
+            if fsm.mode == Mode.FAILED:
+                return fsm
+        else:
+            confirmed = distance < self._scenario.catch.epsilon_c_m  # eq. (1)
+        if confirmed:
             start = time.perf_counter()
             throw = plan_throw(self._scenario, self._design, t, q, qd)
             latency = time.perf_counter() - start
@@ -122,6 +161,41 @@ class MotionPlanner(LeafSystem):
         if closest != fsm.closest_approach_m:
             return replace(fsm, closest_approach_m=closest)
         return fsm
+
+    def _dynamic_grasp(self, context, fsm: FsmState, plan, closest_m: float, t: float) -> tuple[FsmState, bool]:
+        """Dynamic fidelity: start closing on time, and confirm from the
+        fingers (stalled on the ball) and the prediction (it came to the hand)."""
+        if fsm.t_close_s is None:
+            if isinstance(plan, CatchPlan) and t >= self._closing_time_s(plan, context) - 1e-9:
+                fsm = replace(fsm, t_close_s=t)
+            return fsm, False
+        x = self._wsg_state.Eval(context)
+        width_m, width_rate_mps = float(x[0] + x[1]), float(x[2] + x[3])
+        g = self._scenario.gripper
+        if t < fsm.t_close_s + self._close_lead_s or abs(width_rate_mps) > STALL_SPEED_MPS:
+            return fsm, False
+        if width_m <= g.closed_width_m + STALL_MARGIN_M:
+            return fsm.fail(
+                t, FailureReason.BOUNCE_OUT,
+                f"the fingers closed on nothing ({width_m * 1000:.1f} mm open at t = {t:.3f} s)",
+            ), False
+        return fsm, closest_m < self._scenario.catch.epsilon_c_m
+
+    def _closing_time_s(self, plan: CatchPlan, context) -> float:
+        """When the fingers start closing: `close_lead_s` (pre-closed opening to
+        the ball's surface) before the predicted ball centre passes the finger
+        tips, which is (tip − p_GB) / v_rel before the intercept, v_rel the
+        ball's speed relative to the hand there ((1 − ee_velocity_fraction)
+        of the predicted ball speed: the hand moves with the ball)."""
+        prediction = self._prediction.Eval(context)
+        lead_s = self._close_lead_s
+        if prediction is not None:
+            v_rel = (1.0 - self._scenario.catch.ee_velocity_fraction) * float(
+                np.linalg.norm(prediction.velocity(plan.t_intercept_s))
+            )
+            if v_rel > 1e-3:
+                lead_s += (models.WSG_FINGER_TIP_Y_M - kinematics.P_GB_M[1]) / v_rel
+        return plan.t_intercept_s - lead_s
 
     # --- outputs ---------------------------------------------------------
     def _reference_trajectory(self, context):
@@ -152,8 +226,14 @@ class MotionPlanner(LeafSystem):
         output.SetFromVector([self.width_at(context.get_abstract_state(self._fsm).get_value(), context.get_time())])
 
     def width_at(self, fsm: FsmState, t: float) -> float:
-        """Open, closed from t_c, first-order-hold ramp open over Δt_g from t_r."""
+        """Open (kinematic) or pre-closed then closing at the finger speed
+        from t_close (dynamic), closed from t_c, first-order-hold ramp open
+        over Δt_g from t_r."""
         g = self._scenario.gripper
+        if self._dynamic and fsm.throw is None and fsm.mode != Mode.FAILED:
+            if fsm.t_close_s is None:
+                return g.preclose_width_m
+            return max(g.closed_width_m, g.preclose_width_m - 2 * g.finger_speed_mps * (t - fsm.t_close_s))
         if fsm.t_c_s is None or (fsm.mode == Mode.FAILED and fsm.throw is None):
             return g.open_width_m
         if fsm.throw is None or t < fsm.throw.t_release_s:

@@ -26,10 +26,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import (
+    AddContactMaterial,
     Box,
     CollisionFilterDeclaration,
     Cylinder,
     GeometrySet,
+    ProximityProperties,
     SceneGraph,
 )
 from pydrake.math import RigidTransform
@@ -67,12 +69,21 @@ class Station:
         return self.plant.GetBodyByName(models.WSG_BODY, self.wsg)
 
 
-def _add_static_box(plant, name, size_m, center_m, rgba, collide=True):
+def _add_static_box(plant, name, size_m, center_m, rgba, collide=True, *, lossless=False):
     X = RigidTransform(center_m)
     body = plant.world_body()
     shape = Box(*size_m)
     plant.RegisterVisualGeometry(body, X, shape, f"{name}_visual", rgba)
-    if collide:
+    if not collide:
+        return
+    if lossless:
+        # Far stiffer than the ball, no dissipation of its own: the ball's
+        # rebound is its own restitution (Drake's defaults, from the
+        # penetration allowance, are critically damped: e ≈ 0.23, measured).
+        props = ProximityProperties()
+        AddContactMaterial(dissipation=0.0, point_stiffness=1.0e6, friction=CoulombFriction(0.8, 0.6), properties=props)
+        plant.RegisterCollisionGeometry(body, X, shape, f"{name}_collision", props)
+    else:
         plant.RegisterCollisionGeometry(body, X, shape, f"{name}_collision", CoulombFriction(0.8, 0.6))
 
 
@@ -98,7 +109,9 @@ def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0) -> Sta
     ball = add_ball(plant, b.radius_m, b.mass_kg, b.restitution, dissipation_s_per_m=d)
 
     # Floor (top face at z = 0), pedestal, and a flat target marker.
-    _add_static_box(plant, "floor", [12.0, 12.0, 0.1], [1.0, 0.0, -0.05], np.array([0.82, 0.82, 0.78, 1.0]))
+    _add_static_box(
+        plant, "floor", [12.0, 12.0, 0.1], [1.0, 0.0, -0.05], np.array([0.82, 0.82, 0.78, 1.0]), lossless=dynamic
+    )
     h = scenario.robot.base_height_m
     if h > 0:
         _add_static_box(plant, "pedestal", [0.4, 0.4, h], [0.0, 0.0, h / 2], np.array([0.35, 0.35, 0.4, 1.0]))

@@ -42,6 +42,8 @@ IIWA_BASE_LINK = "iiwa_link_0"
 IIWA_FLANGE_LINK = "iiwa_link_7"
 IIWA_JOINT_NAMES = tuple(f"iiwa_joint_{i}" for i in range(1, kinematics.NUM_JOINTS + 1))
 WSG_BODY = "wsg_body"
+# The fingers reach this far out of the palm along +y of G (wsg50.sdf: 110 mm boxes from the palm face).
+WSG_FINGER_TIP_Y_M = 0.11
 WSG_FINGER_JOINT_NAMES = ("left_finger_sliding_joint", "right_finger_sliding_joint")
 BALL_BODY = ball.BODY_NAME
 

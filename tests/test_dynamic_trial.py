@@ -1,0 +1,96 @@
+"""The dynamic fidelity end to end: nothing is written into the plant after
+launch, the ball is caught and thrown by contact, and its landing is the
+plant's own flight (eq. 11 from the recorded release state agrees with it)."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import MultibodyPlant
+
+from catchthrow.config import load_scenario
+from catchthrow.robot import kinematics
+from catchthrow.robot.limits import TORQUE_LIMIT_NM
+from catchthrow.sim.trial import landing_from_release, run_trial
+
+DYNAMIC_GT = "simulation: {fidelity: dynamic}\nperception: {mode: ground_truth}"
+STATE_SETTERS = (
+    "SetPositions", "SetVelocities", "SetPositionsAndVelocities", "SetFreeBodyPose", "SetFreeBodySpatialVelocity",
+    "SetDefaultFreeBodyPose",
+)
+
+
+@pytest.fixture()
+def setter_spy(monkeypatch):
+    """Every call of a MultibodyPlant state setter made on a context whose time
+    is past 0 (the launch state is set at t = 0, before the simulation)."""
+    calls = []
+    for name in STATE_SETTERS:
+        original = getattr(MultibodyPlant, name)
+
+        def spy(self, *args, _original=original, _name=name, **kwargs):
+            context = args[0] if args else None
+            t = context.get_time() if hasattr(context, "get_time") else None
+            if t is not None and t > 0.0:
+                calls.append((_name, t))
+            return _original(self, *args, **kwargs)
+
+        monkeypatch.setattr(MultibodyPlant, name, spy)
+    return calls
+
+
+@pytest.mark.slow
+def test_the_spy_sees_the_kinematic_fidelity_write_states(setter_spy):
+    """The spy itself works: the paper's kinematic monitor writes the arm and the ball."""
+    rec = run_trial(load_scenario(scenario_text="perception: {mode: ground_truth}"), 300).record
+    assert rec["success"]
+    names = {n for n, _ in setter_spy}
+    assert {"SetPositions", "SetVelocities", "SetFreeBodyPose", "SetFreeBodySpatialVelocity"} <= names
+
+
+@pytest.fixture(scope="module")
+def dynamic_300():
+    return run_trial(load_scenario(scenario_text=DYNAMIC_GT), 300)
+
+
+@pytest.mark.slow
+def test_a_dynamic_trial_writes_no_state_after_launch(setter_spy):
+    rec = run_trial(load_scenario(scenario_text=DYNAMIC_GT), 300).record
+    assert rec["mode"] == "dynamic" and rec["caught"]
+    assert setter_spy == []
+
+
+@pytest.mark.slow
+def test_a_dynamic_catch_and_throw_by_contact(dynamic_300):
+    rec, trace = dynamic_300.record, dynamic_300.trace
+    assert rec["caught"] and rec["touched_hand"], rec["failure"]
+    assert [f["state"] for f in rec["fsm"]] == ["PRE_GRASP", "GRASP_SUCCESS", "THROW", "RELEASE", "POST_RELEASE"]
+    # Held by the fingers (the measured opening at release is the squeezed ball's, not fully closed).
+    t = trace["t_s"]
+    i_r = np.searchsorted(t, rec["release"]["t_r_s"]) - 1
+    assert 0.056 + 0.003 < trace["wsg_width_m"][i_r - 20] < 2 * 0.035
+    assert rec["ball_slip_in_hand_mm"] < 5.0
+    assert rec["peak_contact_force_n"] > 10.0
+    # Torques as commanded never exceed the rated ones (the demand before the limit is recorded).
+    assert len(rec["peak_torque_demand_ratio"]) == 7 and rec["torque_saturation_s"] >= 0.0
+    assert rec["max_torque_ratio"] <= 1.0 + 1e-9 or rec["torque_saturation_s"] > 0.0
+    assert np.all(np.asarray(rec["peak_torque_demand_ratio"]) >= 0) and TORQUE_LIMIT_NM.shape == (7,)
+
+
+@pytest.mark.slow
+def test_a_dynamic_landing_agrees_with_eq11_from_the_recorded_release(dynamic_300):
+    """The plant flies the ball (a discrete step: semi-implicit Euler, whose
+    drop error is ½ g h T ≈ 1.5 mm at 0.5 ms over 0.6 s); eq. (11) from the
+    recorded release state must agree within that integration error."""
+    rec = dynamic_300.record
+    scenario = load_scenario(scenario_text=DYNAMIC_GT)
+    z = scenario.target.height_m + scenario.ball.radius_m
+    predicted = landing_from_release(rec, z)
+    flight_s = rec["landing"]["t_s"] - rec["release"]["t_r_s"]
+    bound_m = 0.5 * 9.81 * scenario.simulation.plant_time_step_s * flight_s + 1e-3
+    assert np.linalg.norm(predicted[:2] - np.asarray(rec["landing"]["point_m"])[:2]) < bound_m
+    # The release velocity is what the plant gave the ball, not eq. (10) written: it differs from J_v q̇_r.
+    rel = rec["release"]
+    v_jac = kinematics.point_velocity(rel["q_r"], rel["qd_r"])
+    assert rec["release_velocity_error_mps"] == pytest.approx(
+        np.linalg.norm(np.asarray(rel["ball_velocity_mps"]) - v_jac)
+    )
+    assert rec["release_velocity_error_mps"] > 1e-4
