@@ -26,9 +26,11 @@ $(STAMP): $(PY) pyproject.toml | system-libs
 # The default experiment (uct, camera perception), the simulated sequential
 # baseline on the same 150 seeds, a sweep of the baseline's rest time on the
 # first 20 of them, the first 30 seeds again with ground-truth perception, and
-# one report with the side-by-sides and the sweep table.
+# one report with the side-by-sides and the sweep table; and the first 50 seeds in
+# the dynamic fidelity (contact catch, torque-driven throw), side by side.
 CT := $(VENV)/bin/catchthrow
 SWEEP_TRIALS ?= 20
+DYNAMIC_TRIALS ?= 50
 run: $(STAMP)
 	$(CT) experiment --scenario_name default --trials 150 --seed 300 --out runs/default
 	$(CT) experiment --scenario_name default --planner sequential --rest_s 0.300 --trials 150 --seed 300 --out runs/sequential_rest_300ms
@@ -38,8 +40,11 @@ run: $(STAMP)
 	done
 	$(CT) experiment --scenario_name default --scenario_text 'perception: {mode: ground_truth}' --trials 30 --seed 300 \
 	  --out runs/ground_truth_30
+	$(CT) experiment --scenario_name default --scenario_text 'simulation: {fidelity: dynamic}' --trials $(DYNAMIC_TRIALS) \
+	  --seed 300 --out runs/dynamic_$(DYNAMIC_TRIALS)
 	$(CT) report runs/default --vs runs/sequential_rest_300ms --vs runs/sequential_rest_000ms \
-	  --vs runs/sequential_rest_050ms --vs runs/sequential_rest_145ms --vs runs/ground_truth_30
+	  --vs runs/sequential_rest_050ms --vs runs/sequential_rest_145ms --vs runs/ground_truth_30 \
+	  --vs runs/dynamic_$(DYNAMIC_TRIALS)
 	@echo "Report: runs/default/report.md"
 
 chromium:

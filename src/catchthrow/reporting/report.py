@@ -61,6 +61,10 @@ FAILURE_ROWS = (
     ("config_mismatch", "Config mismatch", "Throw", 7),
     ("joint_velocity_limit", "Jt. velocity limit", "Throw", 2),
     ("grasp_slip", "Grasp slip (paper: unclassified)", "—", 1),
+    ("bounce_out", "Bounce out (dynamic: left before the grasp held)", "Catch", None),
+    ("drop", "Drop (dynamic: fell out of the hand)", "Throw", None),
+    ("release_disturbed", "Release disturbed (dynamic: touched after release)", "Release", None),
+    ("torque_saturated", "Torque saturated (dynamic)", "Throw", None),
     ("landing_error", "Landing error", "Flight", None),
     ("sim_error", "Simulation error", "—", None),
 )
@@ -133,6 +137,11 @@ SUMMARIZED_OVER_ALL = (
     "cycle_time_s", "transition_latency_s", "gamma", "c1_joint_velocity_jump", "peak_ee_accel_mps2",
     "max_joint_speed_ratio", "max_torque_ratio", "wall_time_s",
 )
+# Contact physics (dynamic fidelity; absent from kinematic records).
+SUMMARIZED_CONTACT = (
+    "release_velocity_error_mps", "ball_slip_in_hand_mm", "tracking_error_at_release_rad", "torque_saturation_s",
+    "peak_contact_force_n",
+)
 SUMMARIZED_PERCEPTION = (
     "perception_t_usable_prediction_s", "perception_t_first_detection_s", "perception_frames_seen",
     "perception_frame_wall_ms_p50",
@@ -175,6 +184,11 @@ def summarize(records: list[dict]) -> dict:
         "perception_modes": sorted({str(r.get("perception")) for r in records}),
         "phases": {name: _summary(v) for name, v in per_phase.items()},
         "transition_gap_s": _summary(transition_gap),
+        **{key: _summary(r.get(key) for r in records) for key in SUMMARIZED_CONTACT},
+        "peak_torque_demand_ratio_max": _summary(
+            max(r["peak_torque_demand_ratio"]) if r.get("peak_torque_demand_ratio") else None for r in records
+        ),
+        "modes": sorted({str(r.get("mode")) for r in records}),
         "failures": dict(failures),
         "failure_seeds": seeds_by_reason,
         "n_failed": sum(failures.values()),
@@ -473,7 +487,9 @@ def _run_label(run_dir: Path, scenario: Scenario | None, records: list[dict]) ->
     name = (scenario.name if scenario is not None else None) or (records[0].get("scenario") if records else None)
     name = name or run_dir.name
     planner = scenario.throw.planner if scenario is not None else (records[0].get("planner") if records else None)
-    return f"{name} / {planner}" if planner else str(name)
+    mode = scenario.simulation.fidelity if scenario is not None else (records[0].get("mode") if records else None)
+    label = f"{name} / {planner}" if planner else str(name)
+    return f"{label} / {mode}" if mode == "dynamic" else label
 
 
 def _header(run_dir: Path, scenario: Scenario | None, records: list[dict], tolerance_m: float) -> list[str]:
@@ -564,8 +580,38 @@ def _vs_section(run: RunDir, records: list[dict], scen: Scenario | None, other_r
             _f(b["transition_gap_s"]["mean"], 3, 1, " s"),
             "paper: < 0.005 s vs ≥ 0.350 s" if b_planner == "sequential" else "",
         ],
+        [
+            "Landing error p95",
+            f"{_f(a['landing_error_m']['p95'], 1, 1e3)} mm",
+            f"{_f(b['landing_error_m']['p95'], 1, 1e3)} mm",
+            "paper: 41 mm mean",
+        ],
+        ["Max joint speed / rated, max", _f(a["max_joint_speed_ratio"]["max"], 3), _f(b["max_joint_speed_ratio"]["max"], 3), ""],
         ["Failures", str(a["n_failed"]), str(b["n_failed"]), ""],
     ]
+    if "dynamic" in a["modes"] or "dynamic" in b["modes"]:
+        def med_max(s, key, digits, scale=1.0, unit=""):
+            return f"{_f(s[key]['median'], digits, scale)} / {_f(s[key]['max'], digits, scale)}{unit}"
+
+        rows += [
+            ["Release velocity error ‖v_ball − J_v q̇_r‖, median / max",
+             med_max(a, "release_velocity_error_mps", 3, unit=" m/s"), med_max(b, "release_velocity_error_mps", 3, unit=" m/s"),
+             "dynamic only"],
+            ["Ball slip in the hand t_c → t_r, median / max",
+             med_max(a, "ball_slip_in_hand_mm", 2, unit=" mm"), med_max(b, "ball_slip_in_hand_mm", 2, unit=" mm"), ""],
+            ["Arm tracking error at t_r, median / max",
+             med_max(a, "tracking_error_at_release_rad", 4, unit=" rad"),
+             med_max(b, "tracking_error_at_release_rad", 4, unit=" rad"), ""],
+            ["Peak torque demand / rated (before the limit), median / max",
+             med_max(a, "peak_torque_demand_ratio_max", 3), med_max(b, "peak_torque_demand_ratio_max", 3),
+             "applied torques never exceed rated"],
+            ["Torque saturation time, max", _f(a["torque_saturation_s"]["max"], 3, 1, " s"),
+             _f(b["torque_saturation_s"]["max"], 3, 1, " s"), ""],
+            ["Peak ball–hand contact force, median", _f(a["peak_contact_force_n"]["median"], 1, 1, " N"),
+             _f(b["peak_contact_force_n"]["median"], 1, 1, " N"), ""],
+        ]
+    reasons = sorted(set(a["failures"]) | set(b["failures"]))
+    rows += [[f"Failed: `{k}`", str(a["failures"].get(k, 0)), str(b["failures"].get(k, 0)), ""] for k in reasons]
     lines += _table(["Metric", "A", "B", "Paired / note"], rows)
     tol = _tolerance_m(scen)
     common = set(c["common_seeds"])
