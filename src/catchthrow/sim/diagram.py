@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.controllers import InverseDynamicsController
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Saturation
 
 from catchthrow.config import Scenario
@@ -33,6 +33,7 @@ from catchthrow.systems.ball_tracker import CameraBallTracker
 from catchthrow.systems.camera import Camera, add_camera
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import GripperController
+from catchthrow.systems.payload_switch import PayloadSwitch
 from catchthrow.systems.planner import MotionPlanner
 from catchthrow.systems.station import Station, add_station
 
@@ -46,6 +47,8 @@ class CatchThrowDiagram:
     planner: MotionPlanner
     controller: InverseDynamicsController
     camera: Camera | None = None
+    # The arm's torque command before the torque limit (dynamic: the payload switch's output).
+    torque_command: OutputPort | None = None
 
 
 # Dynamic fidelity: the grasp is confirmed when the fingers stall on the ball,
@@ -136,8 +139,29 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> C
     builder.Connect(
         planner.GetOutputPort("iiwa_desired_acceleration"), controller.get_input_port_desired_acceleration()
     )
+    torque_command = controller.get_output_port_control()
+    if scenario.simulation.fidelity == "dynamic":
+        # From t_c to release the arm carries the ball: a second controller
+        # whose model holds it (systems/payload_switch.py says why).
+        holding = builder.AddNamedSystem(
+            "inverse_dynamics_controller_holding",
+            InverseDynamicsController(
+                make_control_plant(scenario, holding_ball=True), np.full(n, c.kp), np.full(n, c.ki), np.full(n, c.kd),
+                True,
+            ),
+        )
+        builder.Connect(plant.get_state_output_port(station.iiwa), holding.get_input_port_estimated_state())
+        builder.Connect(planner.GetOutputPort("iiwa_desired_state"), holding.get_input_port_desired_state())
+        builder.Connect(
+            planner.GetOutputPort("iiwa_desired_acceleration"), holding.get_input_port_desired_acceleration()
+        )
+        switch = builder.AddNamedSystem("payload_switch", PayloadSwitch(n))
+        builder.Connect(controller.get_output_port_control(), switch.GetInputPort("free"))
+        builder.Connect(holding.get_output_port_control(), switch.GetInputPort("holding"))
+        builder.Connect(planner.GetOutputPort("fsm"), switch.GetInputPort("fsm"))
+        torque_command = switch.GetOutputPort("torque")
     torque_limit = builder.AddNamedSystem("torque_limit", Saturation(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM))
-    builder.Connect(controller.get_output_port_control(), torque_limit.get_input_port())
+    builder.Connect(torque_command, torque_limit.get_input_port())
     builder.Connect(torque_limit.get_output_port(), plant.get_actuation_input_port(station.iiwa))
 
     gripper = builder.AddNamedSystem(
@@ -149,4 +173,4 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> C
 
     diagram = builder.Build()
     diagram.set_name("catch_to_throw")
-    return CatchThrowDiagram(diagram, station, predictor, selector, planner, controller, camera)
+    return CatchThrowDiagram(diagram, station, predictor, selector, planner, controller, camera, torque_command)

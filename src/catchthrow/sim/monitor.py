@@ -283,8 +283,8 @@ class SimulationMonitor:
     def _audit_torque(self, root_context, t, dt, fsm: FsmState):
         """The inverse dynamics controller's demand before the torque limit: its peak per joint and how long
         some joint asked for more than its rated torque (the Saturation block then cut it to the limit)."""
-        controller = self._h.controller
-        tau = controller.get_output_port_control().Eval(controller.GetMyContextFromRoot(root_context))
+        port = self._h.torque_command
+        tau = port.Eval(port.get_system().GetMyContextFromRoot(root_context))
         ratio = np.abs(tau) / TORQUE_LIMIT_NM
         self._torque_peak_ratio = np.maximum(self._torque_peak_ratio, ratio)
         if np.any(ratio > 1.0):

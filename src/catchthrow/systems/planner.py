@@ -58,6 +58,11 @@ MISS_GRACE_S = 0.08
 # shrinks slower than this, while at least this much wider than fully closed.
 STALL_SPEED_MPS = 0.02
 STALL_MARGIN_M = 0.004
+# Dynamic fidelity: fingers commanded open at t_r let go of the squeezed ball
+# 4.5 ms later (measured on seeds 300-319, ground truth: every one 4.5 ms at a
+# 0.5 ms plant step), while the hand already decelerates after the release
+# knot, so the opening starts this much before t_r.
+RELEASE_LEAD_S = 0.0045
 
 
 def close_lead_s(scenario: Scenario) -> float:
@@ -236,9 +241,15 @@ class MotionPlanner(LeafSystem):
             return max(g.closed_width_m, g.preclose_width_m - 2 * g.finger_speed_mps * (t - fsm.t_close_s))
         if fsm.t_c_s is None or (fsm.mode == Mode.FAILED and fsm.throw is None):
             return g.open_width_m
-        if fsm.throw is None or t < fsm.throw.t_release_s:
+        if fsm.throw is None:
             return g.closed_width_m
-        s = min(1.0, (t - fsm.throw.t_release_s) / g.release_ramp_s)
+        # Dynamic: the opening leads t_r by the time the fingers need to let go
+        # of the squeezed ball, so that it leaves the hand at t_r (held longer,
+        # it follows the hand's deceleration after the release knot).
+        t_open_s = fsm.throw.t_release_s - (RELEASE_LEAD_S if self._dynamic else 0.0)
+        if t < t_open_s:
+            return g.closed_width_m
+        s = min(1.0, (t - t_open_s) / g.release_ramp_s)
         return g.closed_width_m + s * (g.open_width_m - g.closed_width_m)
 
     def _calc_fsm(self, context, output):
