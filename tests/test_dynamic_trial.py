@@ -94,3 +94,16 @@ def test_a_dynamic_landing_agrees_with_eq11_from_the_recorded_release(dynamic_30
         np.linalg.norm(np.asarray(rel["ball_velocity_mps"]) - v_jac)
     )
     assert rec["release_velocity_error_mps"] > 1e-4
+
+
+@pytest.mark.slow
+def test_the_live_view_draws_the_trial_and_its_contact_forces_on_localhost():
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    assert "localhost" in meshcat.web_url()
+    text = "simulation: {fidelity: dynamic, max_time_s: 0.8}\nperception: {mode: ground_truth}"
+    rec = run_trial(load_scenario(scenario_text=text), 300, meshcat=meshcat).record
+    assert rec["touched_hand"]  # the ball reached the hand within 0.8 s
+    assert meshcat.HasPath("/drake/visualizer/iiwa14") and meshcat.HasPath("/drake/visualizer/wsg50")
+    assert meshcat.HasPath("/drake/contact_forces")

@@ -100,7 +100,14 @@ def cmd_trial(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise BadInput(f"--out: {out} exists and is not a directory")
-    result = write_trial(scenario, args.seed, out, graphviz=args.graphviz)
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        # Bound to this machine only: a trial is nobody else's business.
+        meshcat = Meshcat(MeshcatParams(host="localhost", port=args.meshcat_port))
+        print(f"meshcat: open {meshcat.web_url()} to watch the trial (contact forces drawn)", flush=True)
+    result = write_trial(scenario, args.seed, out, graphviz=args.graphviz, meshcat=meshcat)
     try:
         from catchthrow.reporting.report import draw_trial
     except ImportError:  # plotting not installed in a minimal build
@@ -114,6 +121,8 @@ def cmd_trial(args) -> int:
         print(f"landing error {record['landing_error_m'] * 1000:.2f} mm; cycle time {record['cycle_time_s']:.3f} s; "
               f"transition latency {record['transition_latency_s'] * 1000:.2f} ms")
     print(f"wrote {out}/record.json, trace.npz, scenario.yaml and figures")
+    if meshcat is not None and sys.stdin.isatty():
+        input(f"meshcat: {meshcat.web_url()} still shows the trial; press Enter to quit ")
     return 0
 
 
@@ -174,6 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--html", action="store_true", help="also write replay.html (standalone Meshcat replay)")
     p.add_argument("--graphviz", help="write the diagram's Graphviz source to this file")
+    p.add_argument("--meshcat", action="store_true",
+                   help="show the trial live in the browser (Meshcat on localhost, contact forces drawn)")
+    p.add_argument("--meshcat_port", type=int, default=None, help="port for --meshcat (default: the first free from 7000)")
     p.set_defaults(func=cmd_trial)
 
     p = sub.add_parser("experiment", help="run N seeded trials in parallel into RUN_DIR/trials.jsonl")

@@ -20,12 +20,14 @@ if TYPE_CHECKING:  # the simulation stack is imported only when a trial runs
     from catchthrow.sim.trial import TrialResult
 
 
-def write_trial(scenario: Scenario, seed: int, out: str | Path, *, graphviz: str | Path | None = None) -> TrialResult:
+def write_trial(
+    scenario: Scenario, seed: int, out: str | Path, *, graphviz: str | Path | None = None, meshcat=None
+) -> TrialResult:
     """Run one seeded trial and write its data into `out`; return the result (record and trace)."""
     from catchthrow.sim.trial import run_trial
 
     trial_dir = TrialDir(out).create()
-    result = run_trial(scenario, seed)
+    result = run_trial(scenario, seed, meshcat=meshcat)
     trial_dir.write_scenario(scenario)
     trial_dir.save_trace(result.trace)
     trial_dir.write_record(result.record)

@@ -72,7 +72,18 @@ def finger_gains(scenario: Scenario) -> dict:
     return {}
 
 
-def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> CatchThrowDiagram:
+def add_live_view(builder: DiagramBuilder, station: Station, meshcat) -> None:
+    """Draw the trial live in `meshcat` (a pydrake Meshcat): the illustration
+    geometry, and the contact forces (Drake's ContactVisualizer: every
+    ball–finger, ball–palm and ball–floor force as an arrow)."""
+    from pydrake.geometry import MeshcatVisualizer
+    from pydrake.multibody.meshcat import ContactVisualizer
+
+    MeshcatVisualizer.AddToBuilder(builder, station.scene_graph, meshcat)
+    ContactVisualizer.AddToBuilder(builder, station.plant, meshcat)
+
+
+def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, meshcat=None) -> CatchThrowDiagram:
     """The whole diagram for one trial of `scenario` with its offline throw
     `design` (`planning.design.load_design`); `trial_seed` seeds the grasp
     selector and the perception noise."""
@@ -171,6 +182,8 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int) -> C
     builder.Connect(plant.get_state_output_port(station.wsg), gripper.GetInputPort("wsg_state"))
     builder.Connect(gripper.GetOutputPort("wsg_force"), plant.get_actuation_input_port(station.wsg))
 
+    if meshcat is not None:
+        add_live_view(builder, station, meshcat)
     diagram = builder.Build()
     diagram.set_name("catch_to_throw")
     return CatchThrowDiagram(diagram, station, predictor, selector, planner, controller, camera, torque_command)

@@ -47,16 +47,18 @@ def _control_plant_for(scenario_yaml: str):
     return plant, plant.CreateDefaultContext()
 
 
-def run_trial(scenario: Scenario, seed: int) -> TrialResult:
+def run_trial(scenario: Scenario, seed: int, *, meshcat=None) -> TrialResult:
+    """One trial. With `meshcat` (a pydrake Meshcat) it is drawn there live,
+    contact forces included, at no faster than real time."""
     wall_start = time.perf_counter()
     design = load_design(scenario)
     launch = draw_launch(scenario, seed)
-    handles = build_diagram(scenario, design, seed)
+    handles = build_diagram(scenario, design, seed, meshcat=meshcat)
     diagram, station = handles.diagram, handles.station
     plant = station.plant
 
     simulator = Simulator(diagram)
-    simulator.set_target_realtime_rate(0.0)
+    simulator.set_target_realtime_rate(0.0 if meshcat is None else 1.0)
     root = simulator.get_mutable_context()
     ctx = plant.GetMyMutableContextFromRoot(root)
     plant.SetPositions(ctx, station.iiwa, design.q_ready_rad)
