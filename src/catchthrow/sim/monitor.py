@@ -211,14 +211,19 @@ class SimulationMonitor:
         if self._slip is not None:
             self._end_reason = EndReason.SLIPPED
             return EventStatus.ReachedTermination(h.diagram, FailureReason.GRASP_SLIP.value)
+        return self._land_or_go_on(fsm)
+
+    def _land_or_go_on(self, fsm: FsmState):
+        """Both fidelities, after the step's own checks: end the trial when the
+        released ball has landed (eq. 11 inside the step) or the FSM failed."""
         if self._release is not None and self._landing is None:
             self._check_landing()
         if self._landing is not None:
             self._end_reason = EndReason.LANDED
-            return EventStatus.ReachedTermination(h.diagram, "landed")
+            return EventStatus.ReachedTermination(self._h.diagram, "landed")
         if fsm.mode == Mode.FAILED:
             self._end_reason = EndReason.FAILED
-            return EventStatus.ReachedTermination(h.diagram, _failure_name(fsm))
+            return EventStatus.ReachedTermination(self._h.diagram, _failure_name(fsm))
         return EventStatus.Succeeded()
 
     # --- dynamic fidelity: observe the contact simulation --------------------
@@ -258,15 +263,7 @@ class SimulationMonitor:
                     self._release = ReleaseEvent(t_s=float(t), ball_velocity_mps=v.copy(), ball_position_m=p.copy())
         elif self._release is not None and in_contact and self._disturbed_t_s is None:
             self._disturbed_t_s = float(t)
-        if self._release is not None and self._landing is None:
-            self._check_landing()
-        if self._landing is not None:
-            self._end_reason = EndReason.LANDED
-            return EventStatus.ReachedTermination(h.diagram, "landed")
-        if fsm.mode == Mode.FAILED:
-            self._end_reason = EndReason.FAILED
-            return EventStatus.ReachedTermination(h.diagram, _failure_name(fsm))
-        return EventStatus.Succeeded()
+        return self._land_or_go_on(fsm)
 
     def _ball_robot_contact_force_n(self, ctx) -> float:
         """Largest contact force between the ball and any body of the robot now (0: no contact)."""
