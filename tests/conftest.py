@@ -26,3 +26,19 @@ def cli_trial_300(tmp_path_factory) -> Path:
     assert proc.returncode == 0, proc.stderr[-3000:]
     (out / "stdout.txt").write_text(proc.stdout)
     return out
+
+
+@pytest.fixture(scope="session")
+def scenario():
+    """The shipped `default` scenario (a module may define its own `scenario`)."""
+    from catchthrow.config import load_scenario
+
+    return load_scenario(scenario_name="default")
+
+
+@pytest.fixture(scope="session")
+def design(scenario):
+    """The default scenario's throw design, computed (or cached) once per session."""
+    from catchthrow.planning.design import load_design
+
+    return load_design(scenario)

@@ -120,11 +120,6 @@ def crashing_trial(scenario, seed: int) -> FakeResult:
 
 
 @pytest.fixture(scope="module")
-def scenario():
-    return load_scenario(scenario_name="default")
-
-
-@pytest.fixture(scope="module")
 def reference(tmp_path_factory, scenario):
     """An uninterrupted run of N seeds with two workers."""
     out = tmp_path_factory.mktemp("reference")

@@ -11,18 +11,13 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from catchthrow.config import load_scenario, with_overrides
+from catchthrow.config import with_overrides
 from catchthrow.config.launcher import nominal_launch
 from catchthrow.planning.catch import CatchPlan, plan_catch_for, ready_posture
 from catchthrow.planning.prediction import BallPrediction
 from catchthrow.systems.grasp_selector import REPLAN_SHIFT_M, GraspSelector
 
 SEED = 300
-
-
-@pytest.fixture(scope="module")
-def scenario():
-    return load_scenario(scenario_name="default")
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,6 @@ import pytest
 from catchthrow.config import load_scenario
 from catchthrow.planning import ballistics
 from catchthrow.planning.catch import BallPrediction, CatchPlan
-from catchthrow.planning.design import load_design
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.fsm import Mode
 from catchthrow.planning.hermite import CubicHermiteTrajectory
@@ -27,16 +26,6 @@ from catchthrow.sim.trial import run_trial
 # true ball state waited until 0.613 s and recorded a success.
 NOISY_CAMERA = "perception: {mode: camera, depth_noise_std_m: 0.03}"
 MISSED_GRASP_SEED = 334
-
-
-@pytest.fixture(scope="module")
-def scenario():
-    return load_scenario(scenario_name="default")
-
-
-@pytest.fixture(scope="module")
-def design(scenario):
-    return load_design(scenario)
 
 
 # --- the wiring ---------------------------------------------------------------

@@ -8,18 +8,13 @@ from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from catchthrow.config import load_scenario, with_overrides
+from catchthrow.config import with_overrides
 from catchthrow.perception import ball_estimation as perception
 from catchthrow.planning import ballistics
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.systems.ball_tracker import OUTLIER_DISTANCE_M, USABLE_HORIZON_S, CameraBallTracker
 from catchthrow.systems.camera import add_camera
 from catchthrow.systems.station import add_station
-
-
-@pytest.fixture(scope="module")
-def scenario():
-    return load_scenario(scenario_name="default")
 
 
 @pytest.fixture(scope="module")

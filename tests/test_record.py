@@ -6,7 +6,6 @@ import json
 import numpy as np
 import pytest
 
-from catchthrow.config import load_scenario
 from catchthrow.config.launcher import draw_launch
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.fsm import FAILURE_REASONS, FsmState, Mode
@@ -35,11 +34,6 @@ SIMULATED_KEYS = [
     "intercept_prediction_error_m", "perception_frame_wall_ms_p50", "catch_approach_tilt_deg", "wall_time_s",
 ]
 RELEASE_KEYS = ["t_r_s", "q_r", "qd_r", "p_r_m", "v0_planned_mps", "ball_velocity_mps"]
-
-
-@pytest.fixture(scope="module")
-def scenario():
-    return load_scenario(scenario_name="default")
 
 
 def _sim_error_record_before(scenario, seed, message, wall_time_s=None) -> dict:

@@ -4,10 +4,8 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from catchthrow.config import load_scenario
 from catchthrow.config.launcher import nominal_launch
 from catchthrow.planning.catch import BallPrediction, CatchPlan, NoCatch, plan_catch_for, reachable_times
-from catchthrow.planning.design import load_design
 from catchthrow.planning.fsm import Mode
 from catchthrow.planning.throw import ThrowPlan, plan_uct_throw, throw_speed_ratio_fn, uct_trajectory
 from catchthrow.robot import kinematics
@@ -16,16 +14,6 @@ from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import FINGER_FORCE_LIMIT_N, GripperController
 from catchthrow.systems.planner import MotionPlanner
-
-
-@pytest.fixture(scope="module")
-def scenario():
-    return load_scenario(scenario_name="default")
-
-
-@pytest.fixture(scope="module")
-def design(scenario):
-    return load_design(scenario)
 
 
 def _ball_state(p, v):
