@@ -34,7 +34,7 @@ from catchthrow.systems.camera import Camera, add_camera
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import GripperController
 from catchthrow.systems.payload_switch import PayloadSwitch
-from catchthrow.systems.planner import MotionPlanner
+from catchthrow.systems.planner import DYNAMIC_CONFIRMATION_DELAY_S, MotionPlanner
 from catchthrow.systems.station import Station, add_station
 
 
@@ -49,13 +49,6 @@ class CatchThrowDiagram:
     camera: Camera | None = None
     # The arm's torque command before the torque limit (dynamic: the payload switch's output).
     torque_command: OutputPort | None = None
-
-
-# Dynamic fidelity: the grasp is confirmed when the fingers stall on the ball,
-# about this long after the planned intercept (measured: 19 ms on seed 300,
-# ground truth; the fingers reach the ball at the intercept, then squeeze it
-# at finger speed until they stall).
-DYNAMIC_CONFIRMATION_DELAY_S = 0.020
 
 
 def finger_gains(scenario: Scenario) -> dict:

@@ -63,12 +63,19 @@ STALL_MARGIN_M = 0.004
 # 0.5 ms plant step), while the hand already decelerates after the release
 # knot, so the opening starts this much before t_r.
 RELEASE_LEAD_S = 0.0045
+# Dynamic fidelity: how long after the planned intercept the fingers' stall
+# confirms the grasp, for the grasp selector to judge the throw from the state
+# it will start from. Set from 19 ms measured on seed 300 (ground truth) when
+# closing was timed for the grasp point; with closing timed for the finger
+# tips it is 16-17 ms (seeds 300-304). Kept at 20 ms: the records and README
+# numbers were measured with it.
+DYNAMIC_CONFIRMATION_DELAY_S = 0.020
 
 
 def close_lead_s(scenario: Scenario) -> float:
-    """How long before the planned intercept the fingers start closing, so
-    that from the pre-closed opening they reach the ball's surface
-    (each finger at `finger_speed_mps`) as the ball reaches the grasp point."""
+    """How long the fingers take from the pre-closed opening to the ball's
+    surface, each at `finger_speed_mps`: closing starts this long before the
+    predicted ball passes the finger tips (`MotionPlanner._closing_time_s`)."""
     g = scenario.gripper
     return (g.preclose_width_m - 2 * scenario.ball.radius_m) / 2 / g.finger_speed_mps
 
