@@ -1,80 +1,120 @@
 """Transition latency: time from grasp confirmation to a ready, checked throw
 trajectory (the planner's work at GRASP_SUCCESS), over sampled (q_c, q̇_c).
 
-Usage: python benchmarks/transition_latency.py [--samples 1000] [--scenario_name default]
-Prints p50/p99 per planner (uct cubic / quintic, sequential cubic), and the
-share of samples that pass the limit check. Also times Ruckig on the same boundary problem, side by side.
+Usage:
+    python benchmarks/transition_latency.py [--samples 1000] [--scenario_name default] [--busy_workers 2]
+
+Prints p50/p99/max per planner × order (uct, uct_library, uct_online with
+cubic / quintic / ruckig, sequential cubic) and the share of samples whose
+throw passes the limit check; Ruckig alone on the fixed release's boundary
+problem beside them. The samples are the design's catch states perturbed
+(0.05 rad, 5 % of rated speed), seeded by the scenario. With
+--busy_workers N, N trial workers run an experiment beside the benchmark
+for its whole duration (the condition the paper's 5 ms budget must hold in).
 """
 
 import argparse
+import dataclasses as dc
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
 
 from catchthrow.config import load_scenario
+from catchthrow.planning import online_release, ruckig_segment
 from catchthrow.planning.design import load_design
-from catchthrow.planning.throw import ThrowPlan, plan_sequential_throw, plan_uct_throw
-from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
+from catchthrow.planning.throw import ThrowPlan, plan_sequential_throw, plan_throw
+from catchthrow.robot.limits import VELOCITY_LIMIT_RADPS
+
+ORDERS = ("cubic", "quintic", "ruckig")
+
+
+def _samples(design, n, rng):
+    base = design.catch_states
+    out = []
+    for k in range(n):
+        q_c, qd_c = base[k % len(base)]
+        out.append((q_c + rng.normal(scale=0.05, size=7), qd_c + rng.normal(scale=0.05, size=7) * VELOCITY_LIMIT_RADPS))
+    return out
+
+
+def _time(plan_fn, samples):
+    times, ok = [], 0
+    for q_c, qd_c in samples:
+        t0 = time.perf_counter()
+        plan = plan_fn(q_c, qd_c)
+        times.append(time.perf_counter() - t0)
+        ok += isinstance(plan, ThrowPlan)
+    return np.array(times) * 1e3, ok
+
+
+def _row(name, t, ok, n):
+    print(f"  {name:24s} p50 {np.percentile(t, 50):6.3f} ms  p99 {np.percentile(t, 99):6.3f} ms  "
+          f"max {t.max():6.3f} ms  feasible {ok}/{n}")
+
+
+def _busy(n: int, scenario_name: str):
+    """Start an experiment with n workers beside the benchmark; wait until its trials run."""
+    out = tempfile.mkdtemp(prefix="busy_")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "catchthrow.cli", "experiment", "--scenario_name", scenario_name,
+         "--trials", "400", "--seed", "5000", "--workers", str(n), "--out", os.path.join(out, "run")],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    time.sleep(20)  # the workers start and build their diagrams
+    return proc
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--scenario_name", default="default")
+    ap.add_argument("--busy_workers", type=int, default=0)
     args = ap.parse_args()
     scenario = load_scenario(scenario_name=args.scenario_name)
-    design = load_design(scenario)
     rng = np.random.default_rng(scenario.random_seed)
-    base = np.array(design.catch_states)
-    samples = []
-    for k in range(args.samples):
-        q_c, qd_c = base[k % len(base)]
-        samples.append((q_c + rng.normal(scale=0.05, size=7), qd_c + rng.normal(scale=0.05, size=7) * VELOCITY_LIMIT_RADPS))
-    print(f"scenario {scenario.name}: {args.samples} samples of (q_c, q̇_c) around {len(base)} design catch states")
-    fixed, rest_s = design.fixed_release, scenario.throw.sequential_rest_s
-    planners = [
-        ("uct", "cubic", lambda q, qd: plan_uct_throw("cubic", 0.0, q, qd, fixed)),
-        ("uct", "quintic", lambda q, qd: plan_uct_throw("quintic", 0.0, q, qd, fixed)),
-        ("sequential", "cubic", lambda q, qd: plan_sequential_throw("cubic", 0.0, q, qd, fixed, rest_s)),
-    ]
-    for name, order, plan_fn in planners:
-        times, ok = [], 0
-        for q_c, qd_c in samples:
-            t0 = time.perf_counter()
-            plan = plan_fn(q_c, qd_c)
-            times.append(time.perf_counter() - t0)
-            ok += isinstance(plan, ThrowPlan)
-        t = np.array(times) * 1e3
-        print(f"  {name:10s} {order:8s} p50 {np.percentile(t, 50):.3f} ms  p99 {np.percentile(t, 99):.3f} ms  "
-              f"max {t.max():.3f} ms  feasible {ok}/{len(samples)}")
+    designs = {}
+    for planner in ("uct", "uct_library", "uct_online"):
+        for order in ORDERS:
+            s = dc.replace(scenario, throw=dc.replace(scenario.throw, planner=planner, order=order))
+            d = load_design(s)
+            if d.library is not None:
+                online_release.warm_up(d.library, order)
+            designs[planner, order] = (s, d)
+    fixed_design = designs["uct", "cubic"][1]
+    samples = _samples(fixed_design, args.samples, rng)
+    busy = _busy(args.busy_workers, args.scenario_name) if args.busy_workers else None
     try:
-        from ruckig import InputParameter, Result, Ruckig, Trajectory
-    except ImportError:
-        print("  ruckig not installed: pip install ruckig")
-        return
-    fr = design.fixed_release.release
-    times, durations = [], []
-    otg = Ruckig(7)
-    for q_c, qd_c in samples:
-        inp = InputParameter(7)
-        inp.current_position = list(q_c)
-        inp.current_velocity = list(np.clip(qd_c, -VELOCITY_LIMIT_RADPS, VELOCITY_LIMIT_RADPS))
-        inp.current_acceleration = [0.0] * 7
-        inp.target_position = list(fr.q_r_rad)
-        inp.target_velocity = list(fr.qd_r_radps)
-        inp.target_acceleration = [0.0] * 7
-        inp.max_velocity = list(VELOCITY_LIMIT_RADPS)
-        inp.max_acceleration = list(ACCELERATION_LIMIT_RADPS2 * 4)
-        inp.max_jerk = [1e4] * 7
-        traj = Trajectory(7)
-        t0 = time.perf_counter()
-        res = otg.calculate(inp, traj)
-        times.append(time.perf_counter() - t0)
-        if res in (Result.Working, Result.Finished):
-            durations.append(traj.duration)
-    t = np.array(times) * 1e3
-    print(f"  ruckig (time-optimal, same boundary states) p50 {np.percentile(t, 50):.3f} ms  p99 {np.percentile(t, 99):.3f} ms; "
-          f"duration p50 {np.percentile(durations, 50):.3f} s vs the fixed 0.45 s ({len(durations)}/{len(samples)} solved)")
+        print(f"scenario {scenario.name}: {args.samples} samples of (q_c, q̇_c) around "
+              f"{len(fixed_design.catch_states)} design catch states; {args.busy_workers} trial workers busy beside")
+        for (planner, order), (s, d) in designs.items():
+            t, ok = _time(lambda q, qd, s=s, d=d: plan_throw(s, d, 0.0, q, qd, np.zeros(7)), samples)
+            _row(f"{planner} {order}", t, ok, len(samples))
+        fixed, rest_s = fixed_design.fixed_release, scenario.throw.sequential_rest_s
+        t, ok = _time(lambda q, qd: plan_sequential_throw("cubic", 0.0, q, qd, fixed, rest_s), samples)
+        _row("sequential cubic", t, ok, len(samples))
+        # Ruckig alone, on the fixed release's boundary problem (no conversion, no check).
+        q_r, qd_r = np.array(fixed.release.q_r_rad), np.array(fixed.release.qd_r_radps)
+        times, durations = [], []
+        for q_c, qd_c in samples:
+            qd_c = np.clip(qd_c, -0.95 * VELOCITY_LIMIT_RADPS, 0.95 * VELOCITY_LIMIT_RADPS)
+            t0 = time.perf_counter()
+            try:
+                durations.append(ruckig_segment.to_release(q_c, qd_c, np.zeros(7), q_r, qd_r).duration)
+            except ruckig_segment.RuckigUnsolved:
+                pass
+            times.append(time.perf_counter() - t0)
+        t = np.array(times) * 1e3
+        print(f"  {'Ruckig alone':24s} p50 {np.percentile(t, 50):6.3f} ms  p99 {np.percentile(t, 99):6.3f} ms  "
+              f"solved {len(durations)}/{len(samples)}, duration p50 {np.median(durations):.3f} s "
+              f"vs the fixed {fixed.release_offset_s:.2f} s")
+    finally:
+        if busy is not None:
+            busy.terminate()
+            busy.wait()
 
 
 if __name__ == "__main__":

@@ -137,7 +137,10 @@ def cmd_experiment(args) -> int:
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
     try:
-        run_experiment(scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=Path(args.out))
+        run_experiment(
+            scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=Path(args.out),
+            force=args.force,
+        )
     except ExperimentError as e:
         raise BadInput(str(e).splitlines()[0]) from None
     except KeyboardInterrupt:
@@ -177,9 +180,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trial", help="run one seeded trial and write its record, trace and figures")
     _add_scenario_flags(p)
     p.add_argument("--seed", type=_seed, default=300)
-    p.add_argument("--planner", choices=["uct", "sequential"], default=None)
+    p.add_argument("--planner", choices=["uct", "uct_library", "uct_online", "sequential"], default=None)
     p.add_argument("--rest_s", type=float, default=None, help="the sequential baseline's rest (throw.sequential_rest_s)")
-    p.add_argument("--order", choices=["cubic", "quintic"], default=None)
+    p.add_argument("--order", choices=["cubic", "quintic", "ruckig"], default=None)
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--html", action="store_true", help="also write replay.html (standalone Meshcat replay)")
     p.add_argument("--graphviz", help="write the diagram's Graphviz source to this file")
@@ -190,13 +193,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("experiment", help="run N seeded trials in parallel into RUN_DIR/trials.jsonl")
     _add_scenario_flags(p)
-    p.add_argument("--planner", choices=["uct", "sequential"], default=None)
+    p.add_argument("--planner", choices=["uct", "uct_library", "uct_online", "sequential"], default=None)
     p.add_argument("--rest_s", type=float, default=None, help="the sequential baseline's rest (throw.sequential_rest_s)")
-    p.add_argument("--order", choices=["cubic", "quintic"], default=None)
+    p.add_argument("--order", choices=["cubic", "quintic", "ruckig"], default=None)
     p.add_argument("--trials", type=int, default=150)
     p.add_argument("--seed", type=_seed, default=300, help="first seed (trials use seed … seed+N-1)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--force", action="store_true", help="run even when no release state reaches the target")
     p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("report", help="write report.md and figures for a run")

@@ -26,3 +26,16 @@ pedestal_2p5:
   target:
     reference: base
     distance_m: 2.5
+
+# The target BEHIND the robot, on the ball's line of travel: the catch motion
+# (the hand moving with the ball, towards -x) carries into the throw, so the
+# paper's momentum-reuse argument (γ > 0) can be measured. 1.5 m behind the
+# base: `catchthrow feasibility` puts it at 65 % of rated joint speed (1.8 m:
+# 81 %, 2.0 m: 90 %, 2.5 m: 107 %), so the release library has headroom, and
+# far enough that the ball is thrown, not set down (1.0 m: 0 m/s release).
+pass_through:
+  name: pass_through
+  target:
+    reference: base
+    distance_m: 1.5
+    angle_from_line_deg: 180.0

@@ -249,10 +249,16 @@ class Throw:
     """The throw segment of eqs. (3)–(9).
 
     Args:
-        planner: "uct" (the paper) or "sequential" (the simulated baseline).
-        order: "cubic" (C¹, the paper) or "quintic" (C²).
-        release_offset_s: t_r - t_c (paper: 0.45 s).
-        final_offset_s: t_f - t_c (paper: 0.60 s).
+        planner: "uct" (the paper: one fixed release state), "uct_library"
+            (the release state-indexed by the catch state, paper §7),
+            "uct_online" (the release optimised at t_c, Level 3) or
+            "sequential" (the simulated baseline).
+        order: "cubic" (C¹, the paper), "quintic" (C²) or "ruckig"
+            (time-optimal, jerk-limited; t_r - t_c is what it needs).
+        release_offset_s: t_r - t_c (paper: 0.45 s) of `uct` and
+            `sequential`; the library's entries choose their own.
+        final_offset_s: t_f - t_c (paper: 0.60 s); t_f - t_r is the tail to
+            rest for every planner.
         release_speed_fraction_max: the offline release state may use at most
             this fraction of rated joint speed (the design minimises the
             throw's peak, which is never below the release speed; a lower
@@ -260,8 +266,8 @@ class Throw:
         sequential_rest_s: the baseline's rest between stop and throw.
     """
 
-    planner: str = one_of("uct", "sequential")
-    order: str = one_of("cubic", "quintic")
+    planner: str = one_of("uct", "uct_library", "uct_online", "sequential")
+    order: str = one_of("cubic", "quintic", "ruckig")
     release_offset_s: float = bounded(0.45, 0.05, 3.0, "s")
     final_offset_s: float = bounded(0.60, 0.05, 6.0, "s")
     release_speed_fraction_max: float = bounded(0.95, 0.0, 1.0, low_open=True)

@@ -103,6 +103,10 @@ def _cross_field_checks(s: Scenario, check_reach: bool) -> None:
         "throw.final_offset_s", Th.final_offset_s,
         f"release_offset_s ({Th.release_offset_s}) < t ≤ release_offset_s + 3 s",
     )
+    _require(
+        not (Th.planner == "sequential" and Th.order == "ruckig"), "throw.order", Th.order,
+        "cubic or quintic with planner sequential (ruckig serves the uct planners)",
+    )
     P = s.perception
     _require(
         math.dist(P.camera_position_m, P.camera_look_at_m) > 0.1, "perception.camera_look_at_m", P.camera_look_at_m,

@@ -1,5 +1,6 @@
-"""The scenario's offline throw design for `uct`: ready posture, design catch
-states and the fixed release state, computed once per scenario and cached.
+"""The scenario's offline throw design: ready posture, design catch states
+and the fixed release state (`uct`), and for `uct_library` / `uct_online` the
+release library; computed once per scenario and cached.
 
 Pure math (no Drake systems); the cache is a JSON file keyed by a hash of
 every scenario value the design depends on (`design_input_values`: all but
@@ -25,7 +26,13 @@ from catchthrow.files import atomic_write
 from catchthrow.planning import catch as catch_planner
 from catchthrow.planning.prediction import BallPrediction
 from catchthrow.planning.release import FixedRelease, min_speed_release, plan_fixed_release
-from catchthrow.planning.throw import throw_speed_ratio_fn
+from catchthrow.planning.release_library import (
+    LIBRARY_LAUNCHES,
+    LIBRARY_SEED_OFFSET,
+    ReleaseLibrary,
+    build_library,
+)
+from catchthrow.planning.throw import LEVEL3_PLANNERS, throw_speed_ratio_fn
 
 DESIGN_VERSION = 5
 DESIGN_SAMPLES = 24  # design launches besides the nominal one
@@ -39,6 +46,7 @@ class ThrowDesign:
     q_ready_rad: np.ndarray
     fixed_release: FixedRelease | None  # None: no release state lands on the target
     catch_states: list  # [(q_c, qd_c)] used in the design
+    library: ReleaseLibrary | None = None  # uct_library / uct_online only
 
 
 # The modules whose code decides the design: any edit to them invalidates the cache.
@@ -47,7 +55,8 @@ _DESIGN_MODULES = (
     "catchthrow.robot.ik", "catchthrow.robot.kinematics", "catchthrow.robot.limits",
     "catchthrow.planning.ballistics", "catchthrow.planning.catch", "catchthrow.planning.design",
     "catchthrow.planning.hermite", "catchthrow.planning.prediction", "catchthrow.planning.release",
-    "catchthrow.planning.throw",
+    "catchthrow.planning.throw", "catchthrow.planning.throw_eval", "catchthrow.planning.release_library",
+    "catchthrow.planning.online_release", "catchthrow.planning.ruckig_segment",
 )
 
 
@@ -196,8 +205,70 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
     return design
 
 
+def compute_library(scenario: Scenario, design: ThrowDesign) -> ReleaseLibrary | None:
+    """The release library, in two passes like the fixed design: entries for
+    the design's catch states and for the catch states the grasp selector
+    makes over LIBRARY_LAUNCHES design launches (seeds 30000 + k, disjoint
+    from the trial seeds and the fixed design's 10000 + k) when it ranks
+    catches by the fixed release; then entries for the catch states it makes
+    over the same launches when it ranks them by this library (the catches
+    the trials will see)."""
+    if design.fixed_release is None:
+        return None
+    q_ready = design.q_ready_rad
+    launches = [draw_launch(scenario, LIBRARY_SEED_OFFSET + k) for k in range(LIBRARY_LAUNCHES)]
+    th = scenario.throw
+
+    def build(states):
+        return build_library(
+            states,
+            design.fixed_release,
+            scenario.base_position_m(),
+            scenario.landing_aim_m(),
+            order=th.order,
+            tail_s=th.final_offset_s - th.release_offset_s,
+            speed_fraction_max=th.release_speed_fraction_max,
+        )
+
+    states = list(design.catch_states)
+    states += _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, design, "uct"))
+    library = build(states)
+    if library is None:
+        return None
+    first = dc.replace(design, library=library)
+    again = _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, first))
+    more = build(again)
+    return library if more is None else ReleaseLibrary(library.entries + more.entries, library.tail_s)
+
+
+def load_library(scenario: Scenario, design: ThrowDesign, *, use_cache: bool = True) -> ReleaseLibrary | None:
+    """The release library for this scenario, from the cache when it is there
+    (keyed like the design: every input the design reads, and the code)."""
+    path = cache_dir() / f"release_library_{design_key(scenario)}.json"
+    if use_cache and path.is_file():
+        d = json.loads(path.read_text())
+        return None if d["library"] is None else ReleaseLibrary.from_dict(d["library"])
+    library = compute_library(scenario, design)
+    if use_cache:
+        atomic_write(
+            path,
+            json.dumps(
+                {"scenario": dump_scenario(scenario), "library": None if library is None else library.to_dict()}
+            ),
+        )
+    return library
+
+
 def load_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
-    """The design for this scenario, from the cache when it is there."""
+    """The design for this scenario, from the cache when it is there; with
+    the release library when the scenario's planner uses one."""
+    design = _load_fixed_design(scenario, use_cache=use_cache)
+    if scenario.throw.planner in LEVEL3_PLANNERS:
+        design = dc.replace(design, library=load_library(scenario, design, use_cache=use_cache))
+    return design
+
+
+def _load_fixed_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
     path = cache_dir() / f"throw_design_{design_key(scenario)}.json"
     if use_cache and path.is_file():
         d = json.loads(path.read_text())

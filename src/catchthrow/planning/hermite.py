@@ -176,6 +176,47 @@ class _PiecewisePolynomial:
                 )
         return violations
 
+    def exact_limit_violations(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9):
+        """`limit_violations` for position and velocity, exact for piecewise
+        cubics (the cubic Hermite, Ruckig's segments): each piece's extremes
+        are at its ends or where its derivative vanishes (a quadratic's roots
+        for the position, the vertex for the velocity). Other orders are sampled."""
+        c = self.coefficients
+        if c.shape[1] != 4:
+            return self.limit_violations(position_limit_rad, velocity_limit_radps, tolerance=tolerance)
+        T = np.diff(self.times_s)[:, None]  # (K, 1)
+        c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]  # (K, J)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # velocity c1 + 2 c2 τ + 3 c3 τ² = 0; velocity vertex at τ = -c2 / (3 c3)
+            a, b = 3 * c3, 2 * c2
+            disc = np.sqrt(np.maximum(b * b - 4 * a * c1, 0.0))
+            r1 = np.where(np.abs(a) > 1e-12, (-b + disc) / (2 * a), np.where(np.abs(b) > 1e-12, -c1 / b, 0.0))
+            r2 = np.where(np.abs(a) > 1e-12, (-b - disc) / (2 * a), 0.0)
+            vertex = np.where(np.abs(c3) > 1e-12, -c2 / (3 * c3), 0.0)
+        candidates = {
+            "position": (np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), r1, r2]), 0, position_limit_rad),
+            "velocity": (np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), vertex]), 1, velocity_limit_radps),
+        }
+        violations = []
+        for kind, (tau, derivative, limit) in candidates.items():
+            tau = np.clip(np.nan_to_num(tau), 0.0, T[None, :, :])  # (n, K, J)
+            if derivative == 0:
+                values = c0 + c1 * tau + c2 * tau**2 + c3 * tau**3
+            else:
+                values = c1 + 2 * c2 * tau + 3 * c3 * tau**2
+            limit = np.broadcast_to(np.asarray(limit, dtype=float), (self.num_joints,))
+            excess = np.abs(values) - limit
+            worst = excess.max(axis=0)  # (K, J)
+            for k, j in zip(*np.nonzero(worst > tolerance), strict=True):
+                i = int(np.argmax(excess[:, k, j]))
+                violations.append(
+                    LimitViolation(
+                        kind=kind, joint=int(j), segment=int(k), t_s=float(self.times_s[k] + tau[i, k, j]),
+                        value=float(values[i, k, j]), limit=float(limit[j]), excess=float(excess[i, k, j]),
+                    )
+                )
+        return violations
+
     def peak_speed_ratio(self, velocity_limit_radps) -> float:
         """max_t max_j |q̇_j(t)| / limit_j."""
         _, v = self._segment_values(1)

@@ -223,10 +223,13 @@ def _cubic_throw(q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s):
     return throw_trajectory(CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
 
 
-def _throw_bounds_affine(catch_states, release_offset_s, final_offset_s, tau):
+def _throw_bounds_affine(
+    catch_states, release_offset_s, final_offset_s, tau, order_cls=CubicHermiteTrajectory, acceleration_scale=None
+):
     """(G, h) with G x + h ≥ 0 ⇔ every design throw within |q̇_j| ≤ s q̇max_j
     and |q_j| ≤ rated limit at the sample times tau, for
-    x = (q_r, q̇_r / q̇max, s).
+    x = (q_r, q̇_r / q̇max, s). With `acceleration_scale` (7,), also
+    |q̈_j| · acceleration_scale_j ≤ s (the throw's load, planning.throw_eval).
 
     A Hermite is linear in its knot values, so a throw's velocity and
     position at a fixed time are affine in (q_r, q̇_r) (q_f = q_r + q̇_r
@@ -236,16 +239,16 @@ def _throw_bounds_affine(catch_states, release_offset_s, final_offset_s, tau):
     z, one = np.zeros(7), np.ones(7)
 
     def sampled(q_c, qd_c, q_r, qd_r):
-        tr = _cubic_throw(q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
-        return tr.velocity(tau), tr.position(tau)  # (n_tau, 7) each
+        tr = throw_trajectory(order_cls, 0.0, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
+        return tr.velocity(tau), tr.position(tau), tr.acceleration(tau)  # (n_tau, 7) each
 
-    v_q, p_q = (a[:, 0] for a in sampled(z, z, one, z))  # d/dq_r,j
-    v_u, p_u = (a[:, 0] for a in sampled(z, z, z, one))  # d/dq̇_r,j
+    v_q, p_q, a_q = (a[:, 0] for a in sampled(z, z, one, z))  # d/dq_r,j
+    v_u, p_u, a_u = (a[:, 0] for a in sampled(z, z, z, one))  # d/dq̇_r,j
     lim_q = POSITION_LIMIT_RAD  # what the trial checks; q_r itself keeps the margin (bounds)
     n_tau = len(tau)
     rows_G, rows_h = [], []
     for q_c, qd_c in catch_states:
-        v0, p0 = sampled(q_c, qd_c, z, z)
+        v0, p0, a0 = sampled(q_c, qd_c, z, z)
         for j in range(7):
             # velocity / rated as a function of x
             gv = np.zeros((n_tau, 15))
@@ -260,6 +263,13 @@ def _throw_bounds_affine(catch_states, release_offset_s, final_offset_s, tau):
             s_col[:, 14] = 1.0
             rows_G += [s_col - gv, s_col + gv, -gp, gp]
             rows_h += [-hv, hv, 1 - hp, 1 + hp]
+            if acceleration_scale is not None:
+                ga = np.zeros((n_tau, 15))
+                ga[:, j] = a_q * acceleration_scale[j]
+                ga[:, 7 + j] = a_u * VELOCITY_LIMIT_RADPS[j] * acceleration_scale[j]
+                ha = a0[:, j] * acceleration_scale[j]
+                rows_G += [s_col - ga, s_col + ga]
+                rows_h += [-ha, ha]
     return np.vstack(rows_G), np.concatenate(rows_h)
 
 
@@ -271,6 +281,91 @@ def throw_speed_ratios(q_r, qd_r, catch_states, release_offset_s, final_offset_s
             for q_c, qd_c in catch_states
         ]
     )
+
+
+class ReleaseProblem:
+    """The min-max release problem for a set of catch states.
+
+    Variables x = (q_r, q̇_r / q̇max, s). min s  s.t. every throw from the
+    states (Hermite of `order_cls` with knots at release_offset_s and
+    final_offset_s) has |q̇_j(t)| ≤ s q̇max_j and |q_j(t)| ≤ rated (sampled
+    at `tau`), q_r within the rated limits less 5°, |q̇_r,j| ≤
+    speed_fraction_max q̇max_j, the ball lands on the target (eq. 11) and is
+    released at least min_release_height_m above the target plane. SLSQP;
+    the throw constraints are affine (`_throw_bounds_affine`), the landing
+    and the height are not.
+    """
+
+    def __init__(
+        self,
+        base_m,
+        target_m,
+        *,
+        release_offset_s: float,
+        final_offset_s: float,
+        speed_fraction_max: float,
+        min_release_height_m: float = 0.3,
+        order_cls=CubicHermiteTrajectory,
+        samples: tuple[int, int] = (24, 8),
+        acceleration_scale=None,
+    ):
+        self.base_m, self.target_m = np.asarray(base_m, float), np.asarray(target_m, float)
+        self.release_offset_s, self.final_offset_s = release_offset_s, final_offset_s
+        self.min_release_height_m = min_release_height_m
+        self.order_cls = order_cls
+        self.acceleration_scale = acceleration_scale
+        tail = final_offset_s - release_offset_s
+        n_throw, n_tail = samples
+        self.tau = np.concatenate(
+            [np.linspace(0, release_offset_s, n_throw), release_offset_s + np.linspace(0, tail, n_tail)[1:]]
+        )
+        if acceleration_scale is not None:
+            # The throw segment's own acceleration at t_r (it jumps there for
+            # the cubic; τ = Δt_r itself evaluates the tail's).
+            self.tau = np.sort(np.append(self.tau, release_offset_s - 1e-9))
+        lim_q = POSITION_LIMIT_RAD - POSITION_MARGIN_RAD
+        f = speed_fraction_max
+        self.bounds = [(-x, x) for x in lim_q] + [(-f, f)] * 7 + [(0.0, 3.0)]
+
+    def height(self, x):
+        p = kinematics.point_position(x[:7])
+        return np.array([p[2] + self.base_m[2] - self.target_m[2] - self.min_release_height_m])
+
+    def landing(self, x):
+        return _landing_residual(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, self.base_m, self.target_m)
+
+    def solve(self, states, x0, *, maxiter: int = 200, ftol: float = 1e-9):
+        """The solution x, or None when SLSQP ends infeasible."""
+        G, h = _throw_bounds_affine(
+            states, self.release_offset_s, self.final_offset_s, self.tau, self.order_cls, self.acceleration_scale
+        )
+        res = minimize(
+            lambda x: x[14],
+            x0,
+            jac=lambda x: np.eye(15)[14],
+            method="SLSQP",
+            bounds=self.bounds,
+            constraints=[
+                {"type": "eq", "fun": self.landing},
+                {"type": "ineq", "fun": lambda x: G @ x + h, "jac": lambda x: G},
+                {"type": "ineq", "fun": self.height},
+            ],
+            options={"maxiter": maxiter, "ftol": ftol},
+        )
+        x = res.x
+        if np.max(np.abs(self.landing(x))) > 1e-7 or np.min(G @ x + h) < -1e-6 or self.height(x)[0] < -1e-6:
+            return None
+        return x
+
+
+def release_x(q_r, qd_r, speed_ratio: float = 1.0) -> np.ndarray:
+    """The problem's variables for a release state."""
+    return np.concatenate([np.asarray(q_r, float), np.asarray(qd_r, float) / VELOCITY_LIMIT_RADPS, [speed_ratio]])
+
+
+def release_of(x) -> tuple[np.ndarray, np.ndarray]:
+    """(q_r, q̇_r) of the problem's variables."""
+    return np.asarray(x[:7]), np.asarray(x[7:14]) * VELOCITY_LIMIT_RADPS
 
 
 def plan_fixed_release(
@@ -312,37 +407,17 @@ def plan_fixed_release(
     base_m, target_m = np.asarray(base_m, float), np.asarray(target_m, float)
     rng = np.random.default_rng(seed)
     tail = final_offset_s - release_offset_s
-    tau = np.concatenate([np.linspace(0, release_offset_s, 24), release_offset_s + np.linspace(0, tail, 8)[1:]])
     lim_q = POSITION_LIMIT_RAD - POSITION_MARGIN_RAD
-
-    def height(x):
-        return np.array([kinematics.point_position(x[:7])[2] + base_m[2] - target_m[2] - min_release_height_m])
-
-    def eq(x):
-        return _landing_residual(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, base_m, target_m)
-
+    problem = ReleaseProblem(
+        base_m,
+        target_m,
+        release_offset_s=release_offset_s,
+        final_offset_s=final_offset_s,
+        speed_fraction_max=speed_fraction_max,
+        min_release_height_m=min_release_height_m,
+    )
     f = speed_fraction_max
-    bounds = [(-x, x) for x in lim_q] + [(-f, f)] * 7 + [(0.0, 3.0)]
-
-    def solve(states, x0):
-        G, h = _throw_bounds_affine(states, release_offset_s, final_offset_s, tau)
-        res = minimize(
-            lambda x: x[14],
-            x0,
-            jac=lambda x: np.eye(15)[14],
-            method="SLSQP",
-            bounds=bounds,
-            constraints=[
-                {"type": "eq", "fun": eq},
-                {"type": "ineq", "fun": lambda x: G @ x + h, "jac": lambda x: G},
-                {"type": "ineq", "fun": height},
-            ],
-            options={"maxiter": 200, "ftol": 1e-9},
-        )
-        x = res.x
-        if np.max(np.abs(eq(x))) > 1e-7 or np.min(G @ x + h) < -1e-6 or height(x)[0] < -1e-6:
-            return None
-        return x
+    solve = problem.solve
 
     def multistart(states):
         best = None

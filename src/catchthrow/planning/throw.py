@@ -1,7 +1,12 @@
 """The throw segment built at grasp confirmation, checked, and classified.
 
-Pure math. `uct` (the paper, Level 2.5): the cubic (or quintic) Hermite from
-the measured (q_c, q̇_c) through the scenario's fixed release state.
+Pure math. `uct` (the paper, Level 2.5): the throw segment from the measured
+(q_c, q̇_c) through the scenario's fixed release state. `uct_library` and
+`uct_online` (Level 3): the same from a release state chosen at t_c for the
+measured state (planning.online_release). The segment is of `throw.order`:
+the cubic Hermite (the paper's, C¹), the quintic (C²), or `ruckig`
+(time-optimal and jerk-limited from (q_c, q̇_c, q̈_c), planning.ruckig_segment:
+t_r − t_c is whatever the segment needs).
 `sequential` (Levels 1/2, the baseline the paper only estimated): from
 (q_c, q̇_c) every joint decelerates at a constant rate to rest — one common
 stop time, the shortest that keeps every joint within its rated
@@ -26,6 +31,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from catchthrow.planning import online_release, ruckig_segment
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.hermite import (
     TRAJECTORY_ORDERS,
@@ -33,7 +39,13 @@ from catchthrow.planning.hermite import (
     LimitViolation,
 )
 from catchthrow.planning.release import FixedRelease, final_state, throw_trajectory
-from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.planning.throw_eval import throw_basis
+from catchthrow.robot.limits import (
+    ACCELERATION_LIMIT_RADPS2,
+    POSITION_LIMIT_RAD,
+    THROW_SPEED_FRACTION,
+    VELOCITY_LIMIT_RADPS,
+)
 
 if TYPE_CHECKING:  # design.py imports this module (throw_speed_ratio_fn): a type-only import breaks the cycle
     from catchthrow.planning.design import ThrowDesign
@@ -48,6 +60,7 @@ class ThrowPlan:
     qd_r_radps: np.ndarray
     qd_start_radps: np.ndarray  # q̇_s for γ
     phases: list[tuple[str, float, float]]  # [(name, t_start_s, t_end_s)]
+    release_source: str = "fixed"  # "fixed" (uct, sequential), "library" or "online"
 
 
 @dataclass(frozen=True)
@@ -63,18 +76,34 @@ def _describe(violations: list[LimitViolation]) -> str:
     return worst.describe() + more
 
 
-def uct_trajectory(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease):
-    """The uct throw of eqs. (3)–(9) from (t_c, q_c, q̇_c) through the fixed release state."""
-    return throw_trajectory(
-        TRAJECTORY_ORDERS[order],
-        t_c_s,
-        q_c,
-        qd_c,
-        np.asarray(fixed.release.q_r_rad),
-        np.asarray(fixed.release.qd_r_radps),
-        fixed.release_offset_s,
-        fixed.final_offset_s,
+def throw_segment(order: str, t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, release_offset_s: float, tail_s: float):
+    """(trajectory, t_r) from (t_c, q_c, q̇_c[, q̈_c]) through (q_r, q̇_r) to rest.
+
+    Hermite orders: knots at t_c, t_c + release_offset_s and tail_s later
+    (eqs. 3–9). `ruckig`: time-optimal from (q_c, q̇_c, q̈_c), so t_r is Ruckig's
+    and release_offset_s, tail_s are not used.
+    """
+    if order == "ruckig":
+        qdd_c = np.zeros(7) if qdd_c is None else qdd_c
+        return ruckig_segment.ruckig_throw(t_c_s, q_c, qd_c, qdd_c, q_r, qd_r)
+    traj = throw_trajectory(
+        TRAJECTORY_ORDERS[order], t_c_s, q_c, qd_c, q_r, qd_r, release_offset_s, release_offset_s + tail_s
     )
+    return traj, t_c_s + release_offset_s
+
+
+def uct_segment(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, qdd_c=None):
+    """(trajectory, t_r): the uct throw through the fixed release state."""
+    return throw_segment(
+        order, t_c_s, q_c, qd_c, qdd_c,
+        np.asarray(fixed.release.q_r_rad), np.asarray(fixed.release.qd_r_radps),
+        fixed.release_offset_s, fixed.final_offset_s - fixed.release_offset_s,
+    )
+
+
+def uct_trajectory(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, qdd_c=None):
+    """The uct throw of eqs. (3)–(9) from (t_c, q_c, q̇_c) through the fixed release state."""
+    return uct_segment(order, t_c_s, q_c, qd_c, fixed, qdd_c)[0]
 
 
 def classify_violations(order: str, t_c, q_c, fixed: FixedRelease, violations) -> FailureReason:
@@ -86,16 +115,18 @@ def classify_violations(order: str, t_c, q_c, fixed: FixedRelease, violations) -
     return FailureReason.JOINT_VELOCITY_LIMIT
 
 
-def plan_uct_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease) -> ThrowPlan | ThrowRejected:
+def plan_uct_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, qdd_c=None) -> ThrowPlan | ThrowRejected:
     q_c, qd_c = np.asarray(q_c, float), np.asarray(qd_c, float)
     q_r = np.asarray(fixed.release.q_r_rad)
     qd_r = np.asarray(fixed.release.qd_r_radps)
-    traj = uct_trajectory(order, t_c_s, q_c, qd_c, fixed)
+    try:
+        traj, t_r = uct_segment(order, t_c_s, q_c, qd_c, fixed, qdd_c)
+    except ruckig_segment.RuckigUnsolved as e:
+        return ThrowRejected(FailureReason.CONFIG_MISMATCH, str(e), [])
     violations = traj.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
     if violations:
         reason = classify_violations(order, t_c_s, q_c, fixed, violations)
         return ThrowRejected(reason, _describe(violations), violations)
-    t_r = t_c_s + fixed.release_offset_s
     return ThrowPlan(
         trajectory=traj,
         t_start_s=t_c_s,
@@ -168,13 +199,77 @@ def plan_sequential_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelea
     )
 
 
-def plan_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c) -> ThrowPlan | ThrowRejected:
-    """The scenario's planner, from the state measured at confirmation."""
+def plan_chosen_throw(order: str, t_c_s: float, q_c, qd_c, qdd_c, choice, tail_s: float) -> ThrowPlan | ThrowRejected:
+    """The throw to a release state chosen at t_c (`uct_library`, `uct_online`), checked."""
+    try:
+        traj, t_r = throw_segment(
+            order, t_c_s, q_c, qd_c, qdd_c, choice.q_r_rad, choice.qd_r_radps, choice.release_offset_s, tail_s
+        )
+    except ruckig_segment.RuckigUnsolved as e:
+        return ThrowRejected(FailureReason.CONFIG_MISMATCH, str(e), [])
+    violations = traj.exact_limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+    if violations:
+        return ThrowRejected(FailureReason.CONFIG_MISMATCH, _describe(violations), violations)
+    return ThrowPlan(
+        trajectory=traj,
+        t_start_s=t_c_s,
+        t_release_s=t_r,
+        q_r_rad=np.asarray(choice.q_r_rad),
+        qd_r_radps=np.asarray(choice.qd_r_radps),
+        qd_start_radps=np.asarray(qd_c, float),
+        phases=[("THROW", t_c_s, t_r)],
+        release_source=choice.source,
+    )
+
+
+def _no_library_choice(order: str, q_c, qd_c, qdd_c, library) -> ThrowRejected:
+    """No nearby release suits the measured state: blame the catch velocity
+    (`joint_velocity_limit`) if some entry would suit the same configuration
+    at rest, else the configuration (`config_mismatch`)."""
+    at_rest = online_release.library_choice(library, order, q_c, np.zeros(7), np.zeros(7))
+    reason = FailureReason.JOINT_VELOCITY_LIMIT if at_rest is not None else FailureReason.CONFIG_MISMATCH
+    return ThrowRejected(
+        reason,
+        f"none of the {online_release.LIBRARY_CANDIDATES} nearest of {len(library)} library release states "
+        "is within the limits from the measured catch state",
+        [],
+    )
+
+
+def plan_level3_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c, qdd_c) -> ThrowPlan | ThrowRejected:
+    """`uct_library` / `uct_online`: choose the release for the measured state, then build and check the throw."""
+    library, order = design.library, scenario.throw.order
+    if library is None:
+        return ThrowRejected(FailureReason.CONFIG_MISMATCH, "the release library is empty: no catch state suits a release", [])
+    q_c, qd_c = np.asarray(q_c, float), np.asarray(qd_c, float)
+    qdd_c = np.zeros(7) if qdd_c is None else np.asarray(qdd_c, float)
+    choice = online_release.library_choice(library, order, q_c, qd_c, qdd_c)
+    if scenario.throw.planner == "uct_online":
+        choice = online_release.online_choice(library, order, q_c, qd_c, qdd_c, fallback=choice)
+    if choice is None:
+        return _no_library_choice(order, q_c, qd_c, qdd_c, library)
+    plan = plan_chosen_throw(order, t_c_s, q_c, qd_c, qdd_c, choice, library.tail_s)
+    if isinstance(plan, ThrowRejected) and choice.source == "online":
+        # The exact check is stricter than the sampled one: fall back.
+        fallback = online_release.library_choice(library, order, q_c, qd_c, qdd_c)
+        if fallback is not None:
+            return plan_chosen_throw(order, t_c_s, q_c, qd_c, qdd_c, fallback, library.tail_s)
+    return plan
+
+
+LEVEL3_PLANNERS = ("uct_library", "uct_online")
+
+
+def plan_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c, qdd_c=None) -> ThrowPlan | ThrowRejected:
+    """The scenario's planner, from the state measured at confirmation
+    (q̈_c: the reference acceleration there; only `ruckig` uses it)."""
     if design.fixed_release is None:
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, "no release state lands the ball on the target", [])
     th = scenario.throw
     if th.planner == "uct":
-        return plan_uct_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release)
+        return plan_uct_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release, qdd_c)
+    if th.planner in LEVEL3_PLANNERS:
+        return plan_level3_throw(scenario, design, t_c_s, q_c, qd_c, qdd_c)
     if th.planner == "sequential":
         return plan_sequential_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release, th.sequential_rest_s)
     raise ValueError(f"unknown planner {th.planner!r}")
@@ -189,12 +284,37 @@ def throw_speed_ratio_fn(scenario, design: ThrowDesign, planner: str | None = No
         return None
     planner = planner or scenario.throw.planner
     order = scenario.throw.order
+    if planner in LEVEL3_PLANNERS:
+        library = design.library
+        if library is None:
+            return None
+        surrogate = "cubic" if order == "ruckig" else order
+
+        def level3_ratio(q_c, qd_c) -> float:
+            # The nearest entry's throw load from this catch state, at its own
+            # release time or, if over the limits there, at 0.45 s (the
+            # planner's retiming): cheap enough for the selector's every call.
+            entry = library.nearest(q_c, qd_c, 1)[0]
+            q_r, qd_r = entry.release()
+            best = float("inf")
+            for offset in sorted({entry.release_offset_s, max(entry.release_offset_s, 0.45)}):
+                load, within = throw_basis(surrogate, offset, library.tail_s).load(q_c, qd_c, q_r, qd_r)
+                best = min(best, load if within else float("inf"))
+                if best <= THROW_SPEED_FRACTION:
+                    break
+            return best
+
+        return level3_ratio
+
+    # The selector asks this for every candidate intercept: the ruckig
+    # segment (about 1 ms to build) is judged by the cubic's ratio instead.
+    surrogate_order = "cubic" if order == "ruckig" else order
 
     def ratio(q_c, qd_c) -> float:
         if planner == "sequential":
             traj, _, _ = sequential_trajectory(order, 0.0, q_c, qd_c, fixed, scenario.throw.sequential_rest_s)
         else:
-            traj = uct_trajectory(order, 0.0, q_c, qd_c, fixed)
+            traj = uct_trajectory(surrogate_order, 0.0, q_c, qd_c, fixed)
         return traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
 
     return ratio

@@ -754,6 +754,45 @@ def _representative_section(run: RunDir, scenario: Scenario | None, records: lis
     return lines
 
 
+def planner_rows(runs: list[tuple[str, Scenario | None, list[dict]]]) -> list[list[str]]:
+    """One row per run: planner × order → success, config_mismatch, cycle
+    time, γ, transition latency p99, peak EE acceleration, peak torque / rated."""
+    rows = []
+    for name, sc, records in runs:
+        s = summarize(records)
+        n = s["n"]
+        mismatch = s["failures"].get("config_mismatch", 0)
+        rows.append(
+            [
+                name,
+                "?" if sc is None else sc.throw.planner,
+                "?" if sc is None else sc.throw.order,
+                "?" if sc is None else sc.perception.mode,
+                f"{s['success']['k']}/{n} ({_pct(s['success'])})",
+                f"{mismatch}/{n}",
+                _mean_sd(s["cycle_time_s"], 3),
+                f"{_f(s['gamma']['mean'], 3)} ± {_f(s['gamma']['sd'], 3)}",
+                _f(s["transition_latency_s"]["p99"], 2, 1000, " ms"),
+                _f(s["peak_ee_accel_mps2"]["max"], 1, 1, " m/s²"),
+                _f(s["max_torque_ratio"]["max"], 2),
+            ]
+        )
+    return rows
+
+
+PLANNER_TABLE_HEADER = [
+    "Run", "Planner", "Order", "Perception", "Success", "config_mismatch", "Cycle time (mean ± SD)", "γ (mean ± SD)",
+    "Latency p99", "Peak EE accel (max)", "Peak torque / rated (max)",
+]
+
+
+def _planner_section(run: RunDir, scen: Scenario | None, records: list[dict], others: list[RunDir]) -> list[str]:
+    runs = [(f"`{run.path.name}` (this run)", scen, records)]
+    runs += [(f"`{o.path.name}`", o.scenario(), o.load_records()) for o in others]
+    lines = ["## Planner × order", "", "Every run of this report, as measured (latency: wall clock).", ""]
+    return lines + _table(PLANNER_TABLE_HEADER, planner_rows(runs)) + [""]
+
+
 def write_report(run_dir: str | Path, *, vs=None) -> Path:
     """Write run_dir/report.md (and landing_scatter.png) from run_dir/trials.jsonl; return its path.
 
@@ -799,6 +838,8 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
 
     lines += _representative_section(run, scen, records)
 
+    if others:
+        lines += _planner_section(run, scen, records, others)
     if len(others) > 1:
         lines += _sweep_section(records, others)
     for other_run in others:

@@ -14,3 +14,15 @@ TORQUE_LIMIT_NM = np.array([320.0, 320.0, 176.0, 176.0, 110.0, 40.0, 40.0])
 # Not on the data sheet; a conservative bound used by planners that need one
 # (the sequential baseline's deceleration, the online release planner).
 ACCELERATION_LIMIT_RADPS2 = np.deg2rad([300.0, 300.0, 350.0, 350.0, 450.0, 450.0, 450.0])
+
+# The limits the `ruckig` throw segment is generated within (not on the data
+# sheet either). Speed: 95 % of rated, the headroom the offline design keeps
+# for tracking (planning.design.DESIGN_RATIO_TARGET). Acceleration: 4x the
+# conservative bound above, the largest the paper's cubic throws of the
+# default design already demand (3.1-4.0x measured over its catch states);
+# the inverse-dynamics audit of every planned throw (the record's
+# max_torque_ratio) stays below rated with them. Jerk: that acceleration
+# reached in 50 ms.
+THROW_SPEED_FRACTION = 0.95
+THROW_ACCELERATION_LIMIT_RADPS2 = 4.0 * ACCELERATION_LIMIT_RADPS2
+THROW_JERK_LIMIT_RADPS3 = THROW_ACCELERATION_LIMIT_RADPS2 / 0.05

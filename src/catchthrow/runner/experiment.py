@@ -37,7 +37,10 @@ from collections import Counter
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
+import numpy as np
+
 from catchthrow.config import Scenario, load_scenario, scenario_from_yaml, validate
+from catchthrow.planning.design import load_design
 from catchthrow.runner.jsonl import record_line
 from catchthrow.runner.pool import run_pooled
 from catchthrow.runner.rundir import (
@@ -268,6 +271,7 @@ def run_experiment(
     trial_fn: Callable | None = None,
     progress: bool = True,
     save_traces: bool = True,
+    force: bool = False,
 ) -> ExperimentSummary:
     """Run (or resume) seeds base_seed … base_seed + trials − 1 into out_dir.
 
@@ -284,13 +288,17 @@ def run_experiment(
             `catchthrow.sim.trial.run_trial`. Must be picklable (module level).
         progress: show a rich progress bar on stderr.
         save_traces: write each trial's trace next to the results.
+        force: run even when the design says no release state reaches the
+            target (every caught ball then fails as `config_mismatch`).
 
     Raises:
         ScenarioError: a value out of range (nothing is written).
         ExperimentError: out_dir holds another scenario, a corrupt
             trials.jsonl, or another experiment is writing to it.
         ExperimentInterrupted: on Ctrl-C, after stopping the workers;
-            trials.jsonl stays valid and a re-run resumes.
+            trials.jsonl stays valid and a re-run resumes. Also, before
+            anything is written, when no release state lands the ball on the
+            target (unless `force`).
     """
     if isinstance(scenario, str):
         scenario = load_scenario(scenario_name=scenario)
@@ -301,6 +309,18 @@ def run_experiment(
     if workers is not None and workers < 0:
         raise ExperimentError(f"workers: {workers} is out of range (allowed: ≥ 0, or None for all cores)")
     t_start = time.perf_counter()
+    if trial_fn is None:
+        # The design (and the release library) once, here, before the first
+        # trial: the workers then read it from the cache, and a target that
+        # no release state reaches is said at once.
+        design = load_design(scenario)
+        if design.fixed_release is None and not force:
+            raise ExperimentError(
+                f"target: no release state within throw.release_speed_fraction_max "
+                f"({scenario.throw.release_speed_fraction_max:g}) of rated joint speed lands the ball on the target "
+                f"{np.round(scenario.target_position_m(), 3).tolist()} m (see `catchthrow feasibility`); "
+                "--force runs the trials anyway"
+            )
     out_dir = Path(out_dir)
     run = RunDir(out_dir).create()
     seeds = list(range(base_seed, base_seed + trials))

@@ -45,6 +45,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from catchthrow.config import Scenario
+from catchthrow.planning import online_release
 from catchthrow.planning.catch import CatchPlan, NoCatch
 from catchthrow.planning.design import ThrowDesign
 from catchthrow.planning.failure import FailureReason
@@ -91,6 +92,8 @@ class MotionPlanner(LeafSystem):
         self._catch_plan = self.DeclareAbstractInputPort("catch_plan", AbstractValue.Make(None))
         self._iiwa_state = self.DeclareVectorInputPort("iiwa_state", BasicVector(14))
         self._dynamic = scenario.simulation.fidelity == "dynamic"
+        if design.library is not None:
+            online_release.warm_up(design.library, scenario.throw.order)
         self._close_lead_s = close_lead_s(scenario)
         self._wsg_state = self.DeclareVectorInputPort("wsg_state", BasicVector(4))
         self._fsm = self.DeclareAbstractState(AbstractValue.Make(FsmState()))
@@ -149,8 +152,11 @@ class MotionPlanner(LeafSystem):
         else:
             confirmed = distance < self._scenario.catch.epsilon_c_m  # eq. (1)
         if confirmed:
+            # q̈_c: the catch reference's acceleration now (what the controller
+            # feeds forward; the iiwa_state port carries no acceleration).
+            qdd = plan.trajectory.acceleration(t) if isinstance(plan, CatchPlan) else np.zeros(7)
             start = time.perf_counter()
-            throw = plan_throw(self._scenario, self._design, t, q, qd)
+            throw = plan_throw(self._scenario, self._design, t, q, qd, qdd)
             latency = time.perf_counter() - start
             fsm = fsm.enter(
                 Mode.GRASP_SUCCESS, t, t_c_s=t, q_c=q, qd_c=qd, transition_latency_s=latency,

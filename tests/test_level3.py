@@ -1,0 +1,190 @@
+"""Level 3: the ruckig segment, the release library, the online release."""
+
+import dataclasses as dc
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from catchthrow.planning import online_release, ruckig_segment
+from catchthrow.planning.hermite import CubicHermiteTrajectory
+from catchthrow.planning.release import release_state
+from catchthrow.planning.release_library import build_library
+from catchthrow.planning.throw import ThrowPlan, plan_level3_throw
+from catchthrow.planning.throw_eval import batch_load, least_loaded_velocity, throw_basis
+from catchthrow.robot import kinematics
+from catchthrow.robot.limits import (
+    POSITION_LIMIT_RAD,
+    THROW_ACCELERATION_LIMIT_RADPS2,
+    THROW_SPEED_FRACTION,
+    VELOCITY_LIMIT_RADPS,
+)
+
+
+@pytest.fixture(scope="module")
+def small_library(scenario, design):
+    """A library of the design's first 10 catch states (a few seconds to build)."""
+    th = scenario.throw
+    return build_library(
+        design.catch_states[:10], design.fixed_release, scenario.base_position_m(), scenario.landing_aim_m(),
+        order="cubic", tail_s=th.final_offset_s - th.release_offset_s, speed_fraction_max=th.release_speed_fraction_max,
+    )
+
+
+def test_ruckig_throw_meets_its_boundary_states_within_its_limits(design):
+    fixed = design.fixed_release
+    q_r, qd_r = np.array(fixed.release.q_r_rad), np.array(fixed.release.qd_r_radps)
+    for q_c, qd_c in design.catch_states[:5]:
+        qdd_c = np.full(7, 0.3)
+        traj, t_r = ruckig_segment.ruckig_throw(1.0, q_c, qd_c, qdd_c, q_r, qd_r)
+        np.testing.assert_allclose(traj.position(1.0), q_c, atol=1e-9)
+        np.testing.assert_allclose(traj.velocity(1.0), qd_c, atol=1e-9)
+        np.testing.assert_allclose(traj.acceleration(1.0), qdd_c, atol=1e-6)
+        np.testing.assert_allclose(traj.position(t_r), q_r, atol=1e-7)
+        np.testing.assert_allclose(traj.velocity(t_r), qd_r, atol=1e-7)
+        np.testing.assert_allclose(traj.velocity(traj.end_time_s), 0.0, atol=1e-7)
+        assert abs((t_r - 1.0) / ruckig_segment.CONTROL_PERIOD_S - round((t_r - 1.0) / ruckig_segment.CONTROL_PERIOD_S)) < 1e-6
+        t = np.linspace(traj.start_time_s, traj.end_time_s, 4001)
+        assert np.all(np.abs(traj.velocity(t)) <= THROW_SPEED_FRACTION * VELOCITY_LIMIT_RADPS + 1e-6)
+        assert np.all(np.abs(traj.acceleration(t)) <= THROW_ACCELERATION_LIMIT_RADPS2 + 1e-6)
+
+
+def test_ruckig_conversion_matches_ruckig_everywhere(design):
+    """The piecewise cubic is Ruckig's own trajectory, not an approximation of it."""
+    fixed = design.fixed_release
+    q_c, qd_c = design.catch_states[0]
+    raw = ruckig_segment.to_release(q_c, qd_c, np.zeros(7), fixed.release.q_r_rad, fixed.release.qd_r_radps)
+    ours = ruckig_segment.chain(0.0, [raw])
+    for t in np.random.default_rng(0).uniform(0, raw.duration, 200):
+        p, v, a = raw.at_time(float(t))
+        np.testing.assert_allclose(ours.position(t), p, atol=1e-9)
+        np.testing.assert_allclose(ours.velocity(t), v, atol=1e-9)
+        np.testing.assert_allclose(ours.acceleration(t), a, atol=1e-7)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_exact_limit_check_finds_what_dense_sampling_finds(seed):
+    rng = np.random.default_rng(seed)
+    traj = CubicHermiteTrajectory([0.0, 0.3, 0.5], rng.normal(size=(3, 7)), 2 * rng.normal(size=(3, 7)))
+    lim_p, lim_v = np.abs(rng.normal(size=7)) + 0.5, 3 * np.abs(rng.normal(size=7)) + 0.5
+    t = np.linspace(0, 0.5, 20001)
+    dense_p = np.abs(traj.position(t)).max(axis=0) > lim_p + 1e-6
+    dense_v = np.abs(traj.velocity(t)).max(axis=0) > lim_v + 1e-6
+    exact = traj.exact_limit_violations(lim_p, lim_v)
+    for kind, dense in (("position", dense_p), ("velocity", dense_v)):
+        found = {v.joint for v in exact if v.kind == kind}
+        assert set(np.nonzero(dense)[0]) <= found
+        for v in exact:  # and nothing it reports is not there
+            if v.kind == kind:
+                peak = np.abs(traj.position(t) if kind == "position" else traj.velocity(t)).max(axis=0)[v.joint]
+                assert peak >= v.limit - 1e-4
+
+
+def test_throw_load_is_the_trajectorys_peak(design):
+    fixed = design.fixed_release
+    q_r, qd_r = np.array(fixed.release.q_r_rad), np.array(fixed.release.qd_r_radps)
+    basis = throw_basis("cubic", 0.35, 0.15)
+    for q_c, qd_c in design.catch_states[:5]:
+        load, within = basis.load(q_c, qd_c, q_r, qd_r)
+        traj = CubicHermiteTrajectory([0, 0.35, 0.5], [q_c, q_r, q_r + qd_r * 0.075], [qd_c, qd_r, np.zeros(7)])
+        t = np.linspace(0, 0.5, 5001)
+        true = max(
+            np.max(np.abs(traj.velocity(t)) / VELOCITY_LIMIT_RADPS),
+            THROW_SPEED_FRACTION * np.max(np.abs(traj.acceleration(t)) / THROW_ACCELERATION_LIMIT_RADPS2),
+        )
+        assert load == pytest.approx(true, rel=0.01)
+        assert within == bool(np.all(np.abs(traj.position(t)) <= POSITION_LIMIT_RAD))
+        loads, _ = batch_load(basis, q_c, qd_c, q_r[None], qd_r[None])
+        assert loads[0] == pytest.approx(load, rel=1e-12)
+
+
+def test_null_space_velocity_keeps_the_ball_velocity_and_lowers_the_load(design):
+    fixed = design.fixed_release
+    q_r, qd_r = np.array(fixed.release.q_r_rad), np.array(fixed.release.qd_r_radps)
+    basis = throw_basis("cubic", 0.40, 0.15)
+    for q_c, qd_c in design.catch_states[:5]:
+        before, _ = basis.load(q_c, qd_c, q_r, qd_r)
+        qd_new, after = least_loaded_velocity(basis, q_c, qd_c, q_r, qd_r)
+        np.testing.assert_allclose(kinematics.point_velocity(q_r, qd_new), kinematics.point_velocity(q_r, qd_r), atol=1e-9)
+        assert basis.load(q_c, qd_c, q_r, qd_new)[0] <= before + 1e-12
+        assert after == pytest.approx(basis.load(q_c, qd_c, q_r, qd_new)[0], abs=1e-9)
+
+
+def test_every_library_entry_lands_on_the_target_by_eq_11(scenario, small_library):
+    assert len(small_library) >= 8
+    for e in small_library.entries:
+        r = release_state(e.q_r_rad, e.qd_r_radps, scenario.base_position_m(), scenario.landing_aim_m())
+        assert r.landing_error_m < 1e-6
+        assert e.load <= THROW_SPEED_FRACTION + 1e-6
+        assert small_library.nearest(e.q_c_rad, e.qd_c_radps, 1)[0] is e
+
+
+def test_library_and_online_choices_from_a_catch_state(scenario, design, small_library):
+    sc = dc.replace(scenario, throw=dc.replace(scenario.throw, planner="uct_library"))
+    d = dc.replace(design, library=small_library)
+    rng = np.random.default_rng(3)
+    for q_c, qd_c in design.catch_states[:10]:
+        q_c = q_c + rng.normal(scale=0.01, size=7)
+        lib = online_release.library_choice(small_library, "cubic", q_c, qd_c, np.zeros(7))
+        assert lib is not None and lib.load <= THROW_SPEED_FRACTION
+        online = online_release.online_choice(small_library, "cubic", q_c, qd_c, np.zeros(7), fallback=lib)
+        assert online.cost() <= lib.cost()  # never worse than the library's answer
+        for choice in (lib, online):
+            r = release_state(choice.q_r_rad, choice.qd_r_radps, scenario.base_position_m(), scenario.landing_aim_m())
+            assert r.landing_error_m < 1e-6
+        # No time: the library's answer stands.
+        assert online_release.online_choice(small_library, "cubic", q_c, qd_c, np.zeros(7), budget_s=0.0, fallback=lib) is lib
+        for planner in ("uct_library", "uct_online"):
+            for order in ("cubic", "ruckig"):
+                s = dc.replace(sc, throw=dc.replace(sc.throw, planner=planner, order=order))
+                plan = plan_level3_throw(s, d, 2.0, q_c, qd_c, np.zeros(7))
+                assert isinstance(plan, ThrowPlan), plan
+                assert plan.release_source in ("library", "online")
+                traj = plan.trajectory
+                assert not traj.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+                np.testing.assert_allclose(traj.position(2.0), q_c, atol=1e-9)
+                np.testing.assert_allclose(traj.velocity(2.0), qd_c, atol=1e-9)
+                np.testing.assert_allclose(traj.velocity(plan.t_release_s), plan.qd_r_radps, atol=1e-7)
+
+
+def test_sequential_with_ruckig_is_refused(scenario):
+    from catchthrow.config import ScenarioError, validate
+
+    bad = dc.replace(scenario, throw=dc.replace(scenario.throw, planner="sequential", order="ruckig"))
+    with pytest.raises(ScenarioError, match="throw.order"):
+        validate(bad)
+
+
+def test_experiment_refuses_an_unreachable_target_before_writing(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "-m", "catchthrow.cli", "experiment", "--scenario_name", "paper_floor", "--trials", "2",
+         "--out", str(out)],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no release state" in lines[0] and "--force" in lines[0]
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_uct_online_trial_lands_on_the_target(scenario):
+    """A whole kinematic trial with the online release (builds the library)."""
+    from catchthrow.sim.trial import landing_from_release, run_trial
+
+    sc = dc.replace(
+        scenario,
+        throw=dc.replace(scenario.throw, planner="uct_online"),
+        perception=dc.replace(scenario.perception, mode="ground_truth"),
+    )
+    result = run_trial(sc, 300)
+    rec = result.record
+    assert rec["success"], rec["failure"]
+    assert rec["transition_latency_s"] < 0.05
+    landing = landing_from_release(rec, sc.landing_aim_m()[2])
+    assert np.hypot(*(landing[:2] - np.asarray(rec["landing"]["point_m"])[:2])) < 1e-6
