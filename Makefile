@@ -34,6 +34,7 @@ DYNAMIC_TRIALS ?= 50
 run: $(STAMP)
 	$(CT) experiment --scenario_name default --trials 150 --seed 300 --out runs/default
 	$(CT) experiment --scenario_name default --planner sequential --rest_s 0.300 --trials 150 --seed 300 --out runs/sequential_rest_300ms
+	$(CT) experiment --scenario_name default --planner uct_online --trials 150 --seed 300 --out runs/uct_online
 	for ms in 000 050 145; do \
 	  $(CT) experiment --scenario_name default --planner sequential --rest_s 0.$$ms --trials $(SWEEP_TRIALS) --seed 300 \
 	    --out runs/sequential_rest_$${ms}ms || exit 1; \
@@ -42,7 +43,7 @@ run: $(STAMP)
 	  --out runs/ground_truth_30
 	$(CT) experiment --scenario_name default --scenario_text 'simulation: {fidelity: dynamic}' --trials $(DYNAMIC_TRIALS) \
 	  --seed 300 --out runs/dynamic_$(DYNAMIC_TRIALS)
-	$(CT) report runs/default --vs runs/sequential_rest_300ms --vs runs/sequential_rest_000ms \
+	$(CT) report runs/default --vs runs/uct_online --vs runs/sequential_rest_300ms --vs runs/sequential_rest_000ms \
 	  --vs runs/sequential_rest_050ms --vs runs/sequential_rest_145ms --vs runs/ground_truth_30 \
 	  --vs runs/dynamic_$(DYNAMIC_TRIALS)
 	@echo "Report: runs/default/report.md"

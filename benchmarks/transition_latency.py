@@ -2,7 +2,7 @@
 trajectory (the planner's work at GRASP_SUCCESS), over sampled (q_c, q̇_c).
 
 Usage:
-    python benchmarks/transition_latency.py [--samples 1000] [--scenario_name default] [--busy_workers 2]
+    python benchmarks/transition_latency.py [--samples 1000] [--scenario_name default] [--busy_workers 2 [--busy_nice 19]]
 
 Prints p50/p99/max per planner × order (uct, uct_library, uct_online with
 cubic / quintic / ruckig, sequential cubic) and the share of samples whose
@@ -56,13 +56,15 @@ def _row(name, t, ok, n):
           f"max {t.max():6.3f} ms  feasible {ok}/{n}")
 
 
-def _busy(n: int, scenario_name: str):
-    """Start an experiment with n workers beside the benchmark; wait until its trials run."""
+def _busy(n: int, scenario_name: str, nice: int):
+    """Start an experiment with n workers beside the benchmark (at `nice`);
+    wait until its trials run."""
     out = tempfile.mkdtemp(prefix="busy_")
     proc = subprocess.Popen(
         [sys.executable, "-m", "catchthrow.cli", "experiment", "--scenario_name", scenario_name,
          "--trials", "400", "--seed", "5000", "--workers", str(n), "--out", os.path.join(out, "run")],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        preexec_fn=(lambda: os.nice(nice)) if nice else None,
     )
     time.sleep(20)  # the workers start and build their diagrams
     return proc
@@ -73,6 +75,8 @@ def main():
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--scenario_name", default="default")
     ap.add_argument("--busy_workers", type=int, default=0)
+    ap.add_argument("--busy_nice", type=int, default=0,
+                    help="niceness of the busy workers (19: below the planner, as a real-time planner runs)")
     args = ap.parse_args()
     scenario = load_scenario(scenario_name=args.scenario_name)
     rng = np.random.default_rng(scenario.random_seed)
@@ -86,10 +90,11 @@ def main():
             designs[planner, order] = (s, d)
     fixed_design = designs["uct", "cubic"][1]
     samples = _samples(fixed_design, args.samples, rng)
-    busy = _busy(args.busy_workers, args.scenario_name) if args.busy_workers else None
+    busy = _busy(args.busy_workers, args.scenario_name, args.busy_nice) if args.busy_workers else None
     try:
         print(f"scenario {scenario.name}: {args.samples} samples of (q_c, q̇_c) around "
-              f"{len(fixed_design.catch_states)} design catch states; {args.busy_workers} trial workers busy beside")
+              f"{len(fixed_design.catch_states)} design catch states; {args.busy_workers} trial workers busy beside"
+              + (f" (nice {args.busy_nice})" if args.busy_workers and args.busy_nice else ""))
         for (planner, order), (s, d) in designs.items():
             t, ok = _time(lambda q, qd, s=s, d=d: plan_throw(s, d, 0.0, q, qd, np.zeros(7)), samples)
             _row(f"{planner} {order}", t, ok, len(samples))

@@ -6,6 +6,7 @@
 set -euo pipefail
 RUNS=${1:-runs/level3}
 CT=${CT:-.venv/bin/catchthrow}
+PY=${PY:-.venv/bin/python}
 GT='perception: {mode: ground_truth}'
 mkdir -p "$RUNS"
 for planner in uct_library uct_online uct sequential; do
@@ -31,4 +32,4 @@ done
 for order in quintic ruckig; do
   $CT experiment --scenario_name default --scenario_text "$GT" --planner uct --order $order --trials 50 --seed 300 --out "$RUNS/default_gt_uct_$order"
 done
-python scripts/level3_table.py "$RUNS"
+$PY scripts/level3_table.py "$RUNS"

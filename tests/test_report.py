@@ -560,3 +560,24 @@ def test_palm_tilt_line_counts_caught_and_thrown_per_tilt():
     (line,) = [x for x in palm_tilt_lines(recs) if x]
     assert line.endswith("+0°: 1 caught, 1 thrown; +20°: 2 caught, 1 thrown.")
     assert palm_tilt_lines([{"caught": False}]) == []
+
+
+def test_planner_table_counts_each_runs_records(tmp_path):
+    """One row per run: its planner and order from scenario.yaml, success and
+    config_mismatch counted from its records."""
+    a = _write_run(tmp_path / "uct", RECORDS)
+    b_records = [dict(r) for r in RECORDS]
+    b_records[0] = _rec(1, caught=True, success=False, reason="config_mismatch")
+    b_records[1] = _rec(2, caught=True, success=False, reason="config_mismatch")
+    b = _write_run(tmp_path / "online", b_records, planner="uct_online")
+    md = write_report(a, vs=b).read_text()
+    assert "## Planner × order" in md
+    ra, rb = _row(md, "`uct` (this run)"), _row(md, "`online`")
+    n = len(RECORDS)
+    k_a = sum(r["success"] for r in RECORDS)
+    k_b = sum(r["success"] for r in b_records)
+    assert ra[1:4] == ["uct", "cubic", "ground_truth"] and rb[1] == "uct_online"
+    assert ra[4].startswith(f"{k_a}/{n}") and rb[4].startswith(f"{k_b}/{n}")
+    mismatch_a = sum((r.get("failure") or {}).get("reason") == "config_mismatch" for r in RECORDS)
+    assert ra[5] == f"{mismatch_a}/{n}"
+    assert rb[5] == f"{mismatch_a + 2 - sum((r.get('failure') or {}).get('reason') == 'config_mismatch' for r in RECORDS[:2])}/{n}"

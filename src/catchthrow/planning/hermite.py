@@ -184,6 +184,8 @@ class _PiecewisePolynomial:
         c = self.coefficients
         if c.shape[1] != 4:
             return self.limit_violations(position_limit_rad, velocity_limit_radps, tolerance=tolerance)
+        if self._within_exactly(position_limit_rad, velocity_limit_radps, tolerance):
+            return []  # the common case, answered without building any report
         T = np.diff(self.times_s)[:, None]  # (K, 1)
         c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]  # (K, J)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -216,6 +218,36 @@ class _PiecewisePolynomial:
                     )
                 )
         return violations
+
+    def _within_exactly(self, position_limit_rad, velocity_limit_radps, tolerance: float) -> bool:
+        """Whether a piecewise cubic stays within both limits (the same
+        extremes as `exact_limit_violations`, fewer operations)."""
+        c = self.coefficients
+        T = np.diff(self.times_s)[:, None]
+        c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
+        end_p = c0 + T * (c1 + T * (c2 + T * c3))
+        end_v = c1 + T * (2 * c2 + 3 * T * c3)
+        lim_p, lim_v = np.asarray(position_limit_rad, float), np.asarray(velocity_limit_radps, float)
+        if np.any(np.abs(c0) > lim_p + tolerance) or np.any(np.abs(end_p) > lim_p + tolerance):
+            return False
+        if np.any(np.abs(c1) > lim_v + tolerance) or np.any(np.abs(end_v) > lim_v + tolerance):
+            return False
+        with np.errstate(divide="ignore", invalid="ignore"):
+            vertex = np.clip(np.where(np.abs(c3) > 1e-12, -c2 / (3 * c3), 0.0), 0.0, T)
+            v_in = c1 + vertex * (2 * c2 + 3 * vertex * c3)
+            if np.any(np.abs(v_in) > lim_v + tolerance):
+                return False
+            a, b = 3 * c3, 2 * c2
+            disc = np.sqrt(np.maximum(b * b - 4 * a * c1, 0.0))
+            big = np.abs(a) > 1e-12
+            r1 = np.where(big, (-b + disc) / (2 * a), np.where(np.abs(b) > 1e-12, -c1 / b, 0.0))
+            r2 = np.where(big, (-b - disc) / (2 * a), 0.0)
+        for r in (r1, r2):
+            tau = np.clip(np.nan_to_num(r), 0.0, T)
+            p_in = c0 + tau * (c1 + tau * (c2 + tau * c3))
+            if np.any(np.abs(p_in) > lim_p + tolerance):
+                return False
+        return True
 
     def peak_speed_ratio(self, velocity_limit_radps) -> float:
         """max_t max_j |q̇_j(t)| / limit_j."""

@@ -33,7 +33,7 @@ import numpy as np
 
 from catchthrow.planning import ruckig_segment
 from catchthrow.planning.release_library import ReleaseLibrary
-from catchthrow.planning.throw_eval import batch_load, least_loaded_velocity, throw_basis
+from catchthrow.planning.throw_eval import least_loaded_velocity, levels_load, throw_basis
 from catchthrow.robot.limits import POSITION_LIMIT_RAD, THROW_SPEED_FRACTION
 
 LIBRARY_CANDIDATES = 8
@@ -115,15 +115,14 @@ def library_choice(library: ReleaseLibrary, order: str, q_c, qd_c, qdd_c) -> Rel
     while step <= MAX_RELEASE_OFFSET_S + 1e-9:
         levels.append(_grid(step))
         step += 0.05
-    for offset in levels:
-        eligible = np.nonzero(own <= offset + 1e-9)[0]
-        loads, within = batch_load(throw_basis(order, offset, library.tail_s), q_c, qd_c, Q_r[eligible], QD_r[eligible])
-        passing = np.nonzero(within & (loads <= THROW_SPEED_FRACTION))[0]
-        if len(passing):
-            i = passing[0]  # nearest first
-            k = eligible[i]
-            return ReleaseChoice(Q_r[k], QD_r[k], float(offset), float(loads[i]), "library")
-    return None
+    # Every (level, entry) at once; an entry counts from its own release time up.
+    loads, within = levels_load([throw_basis(order, o, library.tail_s) for o in levels], q_c, qd_c, Q_r, QD_r)
+    ok = within & (loads <= THROW_SPEED_FRACTION) & (own[None, :] <= np.array(levels)[:, None] + 1e-9)
+    hits = np.argwhere(ok)  # row-major: the shortest level first, then the nearest entry
+    if len(hits) == 0:
+        return None
+    level, k = hits[0]
+    return ReleaseChoice(Q_r[k], QD_r[k], float(levels[level]), float(loads[level, k]), "library")
 
 
 def _shortest_offset(order, tail_s, q_c, qd_c, q_r, qd_r, start_s: float, deadline: float):

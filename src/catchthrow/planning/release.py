@@ -291,9 +291,10 @@ class ReleaseProblem:
     final_offset_s) has |q̇_j(t)| ≤ s q̇max_j and |q_j(t)| ≤ rated (sampled
     at `tau`), q_r within the rated limits less 5°, |q̇_r,j| ≤
     speed_fraction_max q̇max_j, the ball lands on the target (eq. 11) and is
-    released at least min_release_height_m above the target plane. SLSQP;
-    the throw constraints are affine (`_throw_bounds_affine`), the landing
-    and the height are not.
+    released at least min_release_height_m above the target plane. With
+    `acceleration_scale`, also |q̈_j(t)| acceleration_scale_j ≤ s (the release
+    library's throw load, planning.throw_eval). SLSQP; the throw constraints
+    are affine (`_throw_bounds_affine`), the landing and the height are not.
     """
 
     def __init__(

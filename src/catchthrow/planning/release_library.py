@@ -33,8 +33,11 @@ from catchthrow.robot.limits import THROW_ACCELERATION_LIMIT_RADPS2, THROW_SPEED
 # Design launches whose catch states index the library (seeds 30000 + k).
 LIBRARY_LAUNCHES = 80
 LIBRARY_SEED_OFFSET = 30_000
-# The release times an entry may use, on the 1 ms control grid.
+# The release times an entry may use, on the 1 ms control grid: down from
+# 0.45 s while the throw stays within limits, or, when 0.45 s is too short
+# (a target off the line, a catch far from every release), up to 0.60 s.
 RELEASE_OFFSETS_S = (0.45, 0.40, 0.35, 0.30, 0.27, 0.25, 0.23)
+LONGER_OFFSETS_S = (0.50, 0.55, 0.60)
 METRIC_VELOCITY_SCALE_S = 0.1
 # The acceleration term of the throw's load, as `ReleaseProblem` takes it.
 ACCELERATION_SCALE = THROW_SPEED_FRACTION / THROW_ACCELERATION_LIMIT_RADPS2
@@ -85,12 +88,23 @@ class ReleaseLibrary:
 
 def best_release_for(state, x_start, base_m, target_m, *, order: str, tail_s: float, speed_fraction_max: float):
     """The entry for one catch state: the shortest release time on
-    RELEASE_OFFSETS_S (descending from the longest, each solve warm-started
-    from the last) whose min-max throw load is within THROW_SPEED_FRACTION.
-    None when even the longest is not."""
+    RELEASE_OFFSETS_S (descending from 0.45 s, each solve warm-started from
+    the last) whose min-max throw load is within THROW_SPEED_FRACTION; if
+    0.45 s is not, the shortest of LONGER_OFFSETS_S that is. None when none is."""
     order_cls = TRAJECTORY_ORDERS.get(order, CubicHermiteTrajectory)  # ruckig: the cubic stands in
+    best = _descend(RELEASE_OFFSETS_S, state, x_start, base_m, target_m, order_cls, tail_s, speed_fraction_max)
+    for offset in LONGER_OFFSETS_S if best is None else ():
+        best = _descend((offset,), state, x_start, base_m, target_m, order_cls, tail_s, speed_fraction_max)
+        if best is not None:
+            break
+    return best
+
+
+def _descend(offsets, state, x_start, base_m, target_m, order_cls, tail_s, speed_fraction_max):
+    """The entry at the last of `offsets` (in order, each solve warm-started
+    from the last) before the first whose throw load exceeds the cap."""
     best, x0 = None, x_start
-    for offset in RELEASE_OFFSETS_S:
+    for offset in offsets:
         problem = ReleaseProblem(
             base_m,
             target_m,

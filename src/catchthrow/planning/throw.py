@@ -76,19 +76,19 @@ def _describe(violations: list[LimitViolation]) -> str:
     return worst.describe() + more
 
 
-def throw_segment(order: str, t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, release_offset_s: float, tail_s: float):
+def throw_segment(
+    order: str, t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, release_offset_s: float, final_offset_s: float
+):
     """(trajectory, t_r) from (t_c, q_c, q̇_c[, q̈_c]) through (q_r, q̇_r) to rest.
 
-    Hermite orders: knots at t_c, t_c + release_offset_s and tail_s later
-    (eqs. 3–9). `ruckig`: time-optimal from (q_c, q̇_c, q̈_c), so t_r is Ruckig's
-    and release_offset_s, tail_s are not used.
+    Hermite orders: knots at t_c, t_c + release_offset_s and t_c +
+    final_offset_s (eqs. 3–9). `ruckig`: time-optimal from (q_c, q̇_c, q̈_c),
+    so t_r is Ruckig's and the offsets are not used.
     """
     if order == "ruckig":
         qdd_c = np.zeros(7) if qdd_c is None else qdd_c
         return ruckig_segment.ruckig_throw(t_c_s, q_c, qd_c, qdd_c, q_r, qd_r)
-    traj = throw_trajectory(
-        TRAJECTORY_ORDERS[order], t_c_s, q_c, qd_c, q_r, qd_r, release_offset_s, release_offset_s + tail_s
-    )
+    traj = throw_trajectory(TRAJECTORY_ORDERS[order], t_c_s, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
     return traj, t_c_s + release_offset_s
 
 
@@ -97,7 +97,7 @@ def uct_segment(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, qdd_c=
     return throw_segment(
         order, t_c_s, q_c, qd_c, qdd_c,
         np.asarray(fixed.release.q_r_rad), np.asarray(fixed.release.qd_r_radps),
-        fixed.release_offset_s, fixed.final_offset_s - fixed.release_offset_s,
+        fixed.release_offset_s, fixed.final_offset_s,
     )
 
 
@@ -203,7 +203,8 @@ def plan_chosen_throw(order: str, t_c_s: float, q_c, qd_c, qdd_c, choice, tail_s
     """The throw to a release state chosen at t_c (`uct_library`, `uct_online`), checked."""
     try:
         traj, t_r = throw_segment(
-            order, t_c_s, q_c, qd_c, qdd_c, choice.q_r_rad, choice.qd_r_radps, choice.release_offset_s, tail_s
+            order, t_c_s, q_c, qd_c, qdd_c, choice.q_r_rad, choice.qd_r_radps,
+            choice.release_offset_s, choice.release_offset_s + tail_s,
         )
     except ruckig_segment.RuckigUnsolved as e:
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, str(e), [])

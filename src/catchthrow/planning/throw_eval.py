@@ -86,6 +86,29 @@ def batch_load(basis: ThrowBasis, q_c, qd_c, q_r, qd_r) -> tuple[np.ndarray, np.
     return load, np.all(np.abs(p) <= POSITION_LIMIT_RAD, axis=(1, 2))
 
 
+def levels_load(bases: list[ThrowBasis], q_c, qd_c, q_r, qd_r) -> tuple[np.ndarray, np.ndarray]:
+    """`batch_load` for L bases (release times) × E release states in one
+    evaluation: (loads (L, E), within the position limits (L, E))."""
+    B = {name: np.stack([getattr(b, name) for b in bases]) for name in ("position", "velocity", "acceleration")}
+    fixed = np.stack([q_c, qd_c])  # (2, 7)
+    q_r, qd_r = np.atleast_2d(q_r), np.atleast_2d(qd_r)
+
+    def at(b):  # (L, n_tau, 4) → (L, E, n_tau, 7)
+        shared = b[:, :, :2] @ fixed  # (L, n_tau, 7)
+        return (
+            shared[:, None]
+            + b[:, None, :, 2:3] * q_r[None, :, None, :]
+            + b[:, None, :, 3:4] * qd_r[None, :, None, :]
+        )
+
+    p, v, a = at(B["position"]), at(B["velocity"]), at(B["acceleration"])
+    load = np.maximum(
+        np.max(np.abs(v) / VELOCITY_LIMIT_RADPS, axis=(2, 3)),
+        THROW_SPEED_FRACTION * np.max(np.abs(a) / THROW_ACCELERATION_LIMIT_RADPS2, axis=(2, 3)),
+    )
+    return load, np.all(np.abs(p) <= POSITION_LIMIT_RAD, axis=(2, 3))
+
+
 @functools.lru_cache(maxsize=4096)
 def throw_basis(order: str, release_offset_s: float, tail_s: float) -> ThrowBasis:
     """The sampled basis of a throw of this order and timing (cached)."""
