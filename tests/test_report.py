@@ -577,7 +577,7 @@ def test_planner_table_counts_each_runs_records(tmp_path):
     k_a = sum(r["success"] for r in RECORDS)
     k_b = sum(r["success"] for r in b_records)
     assert ra[1:4] == ["uct", "cubic", "ground_truth"] and rb[1] == "uct_online"
-    assert ra[4].startswith(f"{k_a}/{n}") and rb[4].startswith(f"{k_b}/{n}")
+    assert f"({k_a}/{n})" in ra[4] and f"({k_b}/{n})" in rb[4]
     mismatch_a = sum((r.get("failure") or {}).get("reason") == "config_mismatch" for r in RECORDS)
     assert ra[5] == f"{mismatch_a}/{n}"
     assert rb[5] == f"{mismatch_a + 2 - sum((r.get('failure') or {}).get('reason') == 'config_mismatch' for r in RECORDS[:2])}/{n}"

@@ -768,7 +768,7 @@ def planner_rows(runs: list[tuple[str, Scenario | None, list[dict]]]) -> list[li
                 "?" if sc is None else sc.throw.planner,
                 "?" if sc is None else sc.throw.order,
                 "?" if sc is None else sc.perception.mode,
-                f"{s['success']['k']}/{n} ({_pct(s['success'])})",
+                _pct(s["success"]),
                 f"{mismatch}/{n}",
                 _mean_sd(s["cycle_time_s"], 3),
                 f"{_f(s['gamma']['mean'], 3)} ± {_f(s['gamma']['sd'], 3)}",
