@@ -523,7 +523,8 @@ def test_side_by_side_of_real_runs_draws_both_planners_and_the_sweep(tmp_path):
         run_experiment(scenario, trials=2, base_seed=301, workers=0, out_dir=tmp_path / name, progress=False)
     md = write_report(tmp_path / "uct", vs=[tmp_path / "seq_300", tmp_path / "seq_050"]).read_text()
     assert "## Sweep: cycle-time reduction" in md
-    sweep = [line for line in md.splitlines() if line.startswith("| `seq_")]
+    sweep_part = md[md.index("## Sweep: cycle-time reduction") :].split("\n## ")[0]
+    sweep = [line for line in sweep_part.splitlines() if line.startswith("| `seq_")]
     assert [row.split("|")[3].strip() for row in sweep] == ["300 ms", "50 ms"]
     assert md.count("## Side by side") == 2
     for name in ("seq_300", "seq_050"):

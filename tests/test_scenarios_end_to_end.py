@@ -6,6 +6,7 @@ Drake diagram, ending in the state that is known for it (README, "Geometry"):
   and end `config_mismatch` at t_c — on `paper_floor` because its design has
   no release state at all, on `pedestal_2p5` because the fixed 0.45 s segment
   cannot reach its release from the catch state at rated speed;
+* `pass_through` (target behind the base) throws with γ > 0;
 * `default` with the quintic throw (`throw: {order: quintic}`) catches and
   lands on the target within rated joint speed, C² through the release.
 
@@ -44,7 +45,19 @@ KNOWN = {
 
 
 def test_every_shipped_non_default_scenario_has_an_end_to_end_case():
-    assert set(shipped_scenario_names()) == {"default", *KNOWN}
+    assert set(shipped_scenario_names()) == {"default", "pass_through", *KNOWN}
+
+
+@pytest.mark.slow
+def test_pass_through_throws_behind_the_robot_reusing_the_catch_momentum():
+    """`pass_through`: the target behind the base on the ball's line; the
+    catch motion carries into the throw (γ > 0; on `default` it is ≈ −0.3)."""
+    scenario = load_scenario(scenario_name="pass_through", scenario_text=GROUND_TRUTH)
+    assert scenario.target_position_m()[0] < -1.0
+    rec = run_trial(scenario, SEED).record
+    assert rec["success"], rec["failure"]
+    assert rec["landing_error_m"] <= scenario.target.tolerance_m
+    assert rec["gamma"] > 0.0
 
 
 @pytest.fixture(scope="module", params=sorted(KNOWN))
