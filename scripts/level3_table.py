@@ -15,20 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from catchthrow.planning.release import min_speed_release
-from catchthrow.reporting.report import PLANNER_TABLE_HEADER, compare, planner_rows, summarize
+from catchthrow.reporting.report import PLANNER_TABLE_HEADER, compare, markdown_table, planner_rows, summarize
 from catchthrow.runner.rundir import RunDir
-
-
-def _table(header, rows):
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return out + ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
 
 
 def main(root: Path) -> None:
     runs = sorted(p for p in root.iterdir() if (p / "trials.jsonl").is_file())
     table = [(f"`{p.name}`", RunDir(p).scenario(), RunDir(p).load_records()) for p in runs]
     print("### Planner × order\n")
-    print("\n".join(_table(PLANNER_TABLE_HEADER, planner_rows(table))))
+    print("\n".join(markdown_table(PLANNER_TABLE_HEADER, planner_rows(table))))
 
     # Same seeds: every Level 3 run against the sequential baseline of its perception.
     print("\n### Against the sequential baseline on the same seeds\n")
@@ -46,7 +41,7 @@ def main(root: Path) -> None:
                 red = compare(a, b)["cycle_reduction_pct"]
                 rows.append([perception, planner, f"{sa['success']['k']}/{sa['n']}", f"{sb['success']['k']}/{sb['n']}",
                              f"{red['mean']:.1f} %"])
-    print("\n".join(_table(["Perception", "Planner", "Success", "Sequential success", "Cycle-time reduction"], rows)))
+    print("\n".join(markdown_table(["Perception", "Planner", "Success", "Sequential success", "Cycle-time reduction"], rows)))
 
     bearings = sorted((p for p in runs if p.name.startswith("bearing_")), key=lambda p: int(p.name.split("_")[1]))
     if bearings:
@@ -59,7 +54,7 @@ def main(root: Path) -> None:
             fails = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items())) or "—"
             rows.append([f"{sc.target.angle_from_line_deg:+.0f}°", f"{best.speed_fraction:.0%}" if best else "unreachable",
                          f"{s['success']['k']}/{s['n']} ({s['success']['p']:.0%})", fails])
-        print("\n".join(_table(["Bearing", "feasibility (min speed)", "Success", "Failures"], rows)))
+        print("\n".join(markdown_table(["Bearing", "feasibility (min speed)", "Success", "Failures"], rows)))
 
     through = {p.name.split("_gt_")[1]: RunDir(p).load_records() for p in runs if p.name.startswith("pass_through_gt_")}
     if through:
@@ -73,7 +68,7 @@ def main(root: Path) -> None:
                          f"{np.mean(g):.3f} (SD {np.std(g, ddof=1):.3f}, range {min(g):.2f} to {max(g):.2f})" if g else "—",
                          f"{s['cycle_time_s']['mean']:.3f} s",
                          "—" if red is None or planner == "sequential" else f"{red['mean']:.1f} % [{red['lo']:.1f}, {red['hi']:.1f}]"])
-        print("\n".join(_table(["Planner", "Success", "γ", "Cycle time", "Reduction vs sequential"], rows)))
+        print("\n".join(markdown_table(["Planner", "Success", "γ", "Cycle time", "Reduction vs sequential"], rows)))
 
     for p in runs:
         if p.name.startswith("pedestal_2p5"):

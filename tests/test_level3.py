@@ -14,7 +14,7 @@ from catchthrow.planning.hermite import CubicHermiteTrajectory
 from catchthrow.planning.release import release_state
 from catchthrow.planning.release_library import build_library
 from catchthrow.planning.throw import ThrowPlan, plan_level3_throw
-from catchthrow.planning.throw_eval import batch_load, least_loaded_velocity, throw_basis
+from catchthrow.planning.throw_eval import least_loaded_velocity, levels_load, throw_basis
 from catchthrow.robot import kinematics
 from catchthrow.robot.limits import (
     POSITION_LIMIT_RAD,
@@ -98,8 +98,8 @@ def test_throw_load_is_the_trajectorys_peak(design):
         )
         assert load == pytest.approx(true, rel=0.01)
         assert within == bool(np.all(np.abs(traj.position(t)) <= POSITION_LIMIT_RAD))
-        loads, _ = batch_load(basis, q_c, qd_c, q_r[None], qd_r[None])
-        assert loads[0] == pytest.approx(load, rel=1e-12)
+        loads, _ = levels_load([basis], q_c, qd_c, q_r[None], qd_r[None])
+        assert loads[0, 0] == pytest.approx(load, rel=1e-12)
 
 
 def test_null_space_velocity_keeps_the_ball_velocity_and_lowers_the_load(design):

@@ -241,22 +241,29 @@ def compute_library(scenario: Scenario, design: ThrowDesign) -> ReleaseLibrary |
     return library if more is None else ReleaseLibrary(library.entries + more.entries, library.tail_s)
 
 
+def _cached(path: Path, scenario: Scenario, use_cache: bool, compute, encode, decode):
+    """`decode` of the cached JSON at `path`, else `compute()` written there
+    (with the scenario it was computed for; atomically, so concurrent workers
+    never see half a file)."""
+    if use_cache and path.is_file():
+        return decode(json.loads(path.read_text()))
+    value = compute()
+    if use_cache:
+        atomic_write(path, json.dumps({"scenario": dump_scenario(scenario), **encode(value)}))
+    return value
+
+
 def load_library(scenario: Scenario, design: ThrowDesign, *, use_cache: bool = True) -> ReleaseLibrary | None:
     """The release library for this scenario, from the cache when it is there
     (keyed like the design: every input the design reads, and the code)."""
-    path = cache_dir() / f"release_library_{design_key(scenario)}.json"
-    if use_cache and path.is_file():
-        d = json.loads(path.read_text())
-        return None if d["library"] is None else ReleaseLibrary.from_dict(d["library"])
-    library = compute_library(scenario, design)
-    if use_cache:
-        atomic_write(
-            path,
-            json.dumps(
-                {"scenario": dump_scenario(scenario), "library": None if library is None else library.to_dict()}
-            ),
-        )
-    return library
+    return _cached(
+        cache_dir() / f"release_library_{design_key(scenario)}.json",
+        scenario,
+        use_cache,
+        lambda: compute_library(scenario, design),
+        lambda library: {"library": None if library is None else library.to_dict()},
+        lambda d: None if d["library"] is None else ReleaseLibrary.from_dict(d["library"]),
+    )
 
 
 def load_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
@@ -269,25 +276,19 @@ def load_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
 
 
 def _load_fixed_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
-    path = cache_dir() / f"throw_design_{design_key(scenario)}.json"
-    if use_cache and path.is_file():
-        d = json.loads(path.read_text())
-        return ThrowDesign(
+    return _cached(
+        cache_dir() / f"throw_design_{design_key(scenario)}.json",
+        scenario,
+        use_cache,
+        lambda: compute_design(scenario),
+        lambda design: {
+            "q_ready_rad": design.q_ready_rad.tolist(),
+            "fixed_release": None if design.fixed_release is None else design.fixed_release.to_dict(),
+            "catch_states": [(a.tolist(), b.tolist()) for a, b in design.catch_states],
+        },
+        lambda d: ThrowDesign(
             q_ready_rad=np.array(d["q_ready_rad"]),
             fixed_release=None if d["fixed_release"] is None else FixedRelease.from_dict(d["fixed_release"]),
             catch_states=[(np.array(a), np.array(b)) for a, b in d["catch_states"]],
-        )
-    design = compute_design(scenario)
-    if use_cache:
-        atomic_write(  # concurrent workers never see half a file
-            path,
-            json.dumps(
-                {
-                    "scenario": dump_scenario(scenario),
-                    "q_ready_rad": design.q_ready_rad.tolist(),
-                    "fixed_release": None if design.fixed_release is None else design.fixed_release.to_dict(),
-                    "catch_states": [(a.tolist(), b.tolist()) for a, b in design.catch_states],
-                }
-            ),
-        )
-    return design
+        ),
+    )

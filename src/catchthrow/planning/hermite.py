@@ -56,6 +56,22 @@ class LimitViolation:
 _DERIVATIVE_FACTORS = [[float(np.prod(np.arange(p - m + 1, p + 1))) if p >= m else 0.0 for p in range(6)] for m in range(3)]
 
 
+def _cubic_critical_taus(c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where each cubic piece's velocity vanishes (two roots, or one for a
+    quadratic piece) and where its velocity peaks (the vertex), as τ from
+    the piece's start, unclipped; 0 where there is none. c: (K, 4, J)."""
+    c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # velocity c1 + 2 c2 τ + 3 c3 τ² = 0; velocity vertex at τ = -c2 / (3 c3)
+        a, b = 3 * c3, 2 * c2
+        disc = np.sqrt(np.maximum(b * b - 4 * a * c1, 0.0))
+        big = np.abs(a) > 1e-12
+        r1 = np.where(big, (-b + disc) / (2 * a), np.where(np.abs(b) > 1e-12, -c1 / b, 0.0))
+        r2 = np.where(big, (-b - disc) / (2 * a), 0.0)
+        vertex = np.where(np.abs(c3) > 1e-12, -c2 / (3 * c3), 0.0)
+    return r1, r2, vertex
+
+
 @dataclass(frozen=True)
 class _PiecewisePolynomial:
     """Shared evaluation of a piecewise polynomial with per-segment coefficients.
@@ -188,13 +204,7 @@ class _PiecewisePolynomial:
             return []  # the common case, answered without building any report
         T = np.diff(self.times_s)[:, None]  # (K, 1)
         c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]  # (K, J)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # velocity c1 + 2 c2 τ + 3 c3 τ² = 0; velocity vertex at τ = -c2 / (3 c3)
-            a, b = 3 * c3, 2 * c2
-            disc = np.sqrt(np.maximum(b * b - 4 * a * c1, 0.0))
-            r1 = np.where(np.abs(a) > 1e-12, (-b + disc) / (2 * a), np.where(np.abs(b) > 1e-12, -c1 / b, 0.0))
-            r2 = np.where(np.abs(a) > 1e-12, (-b - disc) / (2 * a), 0.0)
-            vertex = np.where(np.abs(c3) > 1e-12, -c2 / (3 * c3), 0.0)
+        r1, r2, vertex = _cubic_critical_taus(c)
         candidates = {
             "position": (np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), r1, r2]), 0, position_limit_rad),
             "velocity": (np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), vertex]), 1, velocity_limit_radps),
@@ -232,16 +242,11 @@ class _PiecewisePolynomial:
             return False
         if np.any(np.abs(c1) > lim_v + tolerance) or np.any(np.abs(end_v) > lim_v + tolerance):
             return False
-        with np.errstate(divide="ignore", invalid="ignore"):
-            vertex = np.clip(np.where(np.abs(c3) > 1e-12, -c2 / (3 * c3), 0.0), 0.0, T)
-            v_in = c1 + vertex * (2 * c2 + 3 * vertex * c3)
-            if np.any(np.abs(v_in) > lim_v + tolerance):
-                return False
-            a, b = 3 * c3, 2 * c2
-            disc = np.sqrt(np.maximum(b * b - 4 * a * c1, 0.0))
-            big = np.abs(a) > 1e-12
-            r1 = np.where(big, (-b + disc) / (2 * a), np.where(np.abs(b) > 1e-12, -c1 / b, 0.0))
-            r2 = np.where(big, (-b - disc) / (2 * a), 0.0)
+        r1, r2, vertex = _cubic_critical_taus(c)
+        vertex = np.clip(vertex, 0.0, T)
+        v_in = c1 + vertex * (2 * c2 + 3 * vertex * c3)
+        if np.any(np.abs(v_in) > lim_v + tolerance):
+            return False
         for r in (r1, r2):
             tau = np.clip(np.nan_to_num(r), 0.0, T)
             p_in = c0 + tau * (c1 + tau * (c2 + tau * c3))

@@ -147,7 +147,3 @@ def ruckig_throw(t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r) -> tuple[RuckigTraje
     second = to_rest(q_r, qd_r)
     return chain(t_c_s, [first, second]), t_c_s + first.duration
 
-
-def release_duration_s(q_c, qd_c, qdd_c, q_r, qd_r) -> float:
-    """t_r − t_c of the ruckig segment (no conversion: the cheap query)."""
-    return float(to_release(q_c, qd_c, qdd_c, q_r, qd_r).duration)

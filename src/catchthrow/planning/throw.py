@@ -244,17 +244,16 @@ def plan_level3_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c, qd
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, "the release library is empty: no catch state suits a release", [])
     q_c, qd_c = np.asarray(q_c, float), np.asarray(qd_c, float)
     qdd_c = np.zeros(7) if qdd_c is None else np.asarray(qdd_c, float)
-    choice = online_release.library_choice(library, order, q_c, qd_c, qdd_c)
+    from_library = online_release.library_choice(library, order, q_c, qd_c, qdd_c)
+    choice = from_library
     if scenario.throw.planner == "uct_online":
-        choice = online_release.online_choice(library, order, q_c, qd_c, qdd_c, fallback=choice)
+        choice = online_release.online_choice(library, order, q_c, qd_c, qdd_c, fallback=from_library)
     if choice is None:
         return _no_library_choice(order, q_c, qd_c, qdd_c, library)
     plan = plan_chosen_throw(order, t_c_s, q_c, qd_c, qdd_c, choice, library.tail_s)
-    if isinstance(plan, ThrowRejected) and choice.source == "online":
+    if isinstance(plan, ThrowRejected) and choice.source == "online" and from_library is not None:
         # The exact check is stricter than the sampled one: fall back.
-        fallback = online_release.library_choice(library, order, q_c, qd_c, qdd_c)
-        if fallback is not None:
-            return plan_chosen_throw(order, t_c_s, q_c, qd_c, qdd_c, fallback, library.tail_s)
+        return plan_chosen_throw(order, t_c_s, q_c, qd_c, qdd_c, from_library, library.tail_s)
     return plan
 
 
@@ -285,11 +284,13 @@ def throw_speed_ratio_fn(scenario, design: ThrowDesign, planner: str | None = No
         return None
     planner = planner or scenario.throw.planner
     order = scenario.throw.order
+    # The selector asks this for every candidate intercept: the ruckig
+    # segment (about 1 ms to build) is judged by the cubic's instead.
+    surrogate = "cubic" if order == "ruckig" else order
     if planner in LEVEL3_PLANNERS:
         library = design.library
         if library is None:
             return None
-        surrogate = "cubic" if order == "ruckig" else order
 
         def level3_ratio(q_c, qd_c) -> float:
             # The nearest entry's throw load from this catch state, at its own
@@ -307,15 +308,12 @@ def throw_speed_ratio_fn(scenario, design: ThrowDesign, planner: str | None = No
 
         return level3_ratio
 
-    # The selector asks this for every candidate intercept: the ruckig
-    # segment (about 1 ms to build) is judged by the cubic's ratio instead.
-    surrogate_order = "cubic" if order == "ruckig" else order
 
     def ratio(q_c, qd_c) -> float:
         if planner == "sequential":
             traj, _, _ = sequential_trajectory(order, 0.0, q_c, qd_c, fixed, scenario.throw.sequential_rest_s)
         else:
-            traj = uct_trajectory(surrogate_order, 0.0, q_c, qd_c, fixed)
+            traj = uct_trajectory(surrogate, 0.0, q_c, qd_c, fixed)
         return traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
 
     return ratio

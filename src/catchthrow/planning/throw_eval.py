@@ -70,25 +70,9 @@ class ThrowBasis:
         return load, bool(np.all(np.abs(p) <= POSITION_LIMIT_RAD))
 
 
-def batch_load(basis: ThrowBasis, q_c, qd_c, q_r, qd_r) -> tuple[np.ndarray, np.ndarray]:
-    """`ThrowBasis.load` for E release states at once: q_r, qd_r (E, 7) →
-    (loads (E,), within the position limits (E,))."""
-    q_r, qd_r = np.atleast_2d(q_r), np.atleast_2d(qd_r)
-    fixed = np.stack([q_c, qd_c])  # (2, 7): the catch state's knots, shared
-    def at(b):  # (n_tau, 4) → (E, n_tau, 7)
-        shared = b[:, :2] @ fixed
-        return shared[None] + b[None, :, 2:3] * q_r[:, None, :] + b[None, :, 3:4] * qd_r[:, None, :]
-    p, v, a = at(basis.position), at(basis.velocity), at(basis.acceleration)
-    load = np.maximum(
-        np.max(np.abs(v) / VELOCITY_LIMIT_RADPS, axis=(1, 2)),
-        THROW_SPEED_FRACTION * np.max(np.abs(a) / THROW_ACCELERATION_LIMIT_RADPS2, axis=(1, 2)),
-    )
-    return load, np.all(np.abs(p) <= POSITION_LIMIT_RAD, axis=(1, 2))
-
-
 def levels_load(bases: list[ThrowBasis], q_c, qd_c, q_r, qd_r) -> tuple[np.ndarray, np.ndarray]:
-    """`batch_load` for L bases (release times) × E release states in one
-    evaluation: (loads (L, E), within the position limits (L, E))."""
+    """`ThrowBasis.load` for L bases (release times) × E release states in
+    one evaluation: (loads (L, E), within the position limits (L, E))."""
     B = {name: np.stack([getattr(b, name) for b in bases]) for name in ("position", "velocity", "acceleration")}
     fixed = np.stack([q_c, qd_c])  # (2, 7)
     q_r, qd_r = np.atleast_2d(q_r), np.atleast_2d(qd_r)

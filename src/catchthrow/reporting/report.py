@@ -261,7 +261,8 @@ def _ci(rate: dict) -> str:
     return f"[{rate['lo'] * 100:.1f}, {rate['hi'] * 100:.1f}] %"
 
 
-def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+def markdown_table(header: list[str], rows: list[list[str]]) -> list[str]:
+    """A markdown table's lines."""
     out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return out
@@ -307,7 +308,7 @@ def _table3(s: dict) -> list[str]:
     known = {"PRE_GRASP", "GRASP_ATTEMPT", "THROW", "RELEASE", "POST_RELEASE", *TRANSITION_PHASES}
     for name in sorted(set(ph) - known):
         rows.append(row(name, ph[name], "—"))
-    return _table(["Phase", "This run (mean ± SD)", "n trials", "Paper UCT (M)"], rows)
+    return markdown_table(["Phase", "This run (mean ± SD)", "n trials", "Paper UCT (M)"], rows)
 
 
 def _table4(s: dict) -> list[str]:
@@ -336,7 +337,7 @@ def _table4(s: dict) -> list[str]:
         ],
         [f"Momentum γ, mean (n = {g['n']})", _f(g["mean"], 3), f"SD {_f(g['sd'], 3)}", PAPER_TABLE4["gamma"]],
     ]
-    return _table(["Metric", "This run", "95 % CI / spread", "Paper UCT (M)"], rows)
+    return markdown_table(["Metric", "This run", "95 % CI / spread", "Paper UCT (M)"], rows)
 
 
 def _further(s: dict) -> list[str]:
@@ -351,7 +352,7 @@ def _further(s: dict) -> list[str]:
         r("Max torque / rated (planned throw)", "max_torque_ratio", 3),
         r("Wall time per trial", "wall_time_s", 2, 1, " s"),
     ]
-    return _table(["Metric", "n", "median", "max"], rows)
+    return markdown_table(["Metric", "n", "median", "max"], rows)
 
 
 def palm_tilt_lines(records: list[dict]) -> list[str]:
@@ -400,7 +401,7 @@ def _perception(s: dict) -> list[str]:
         r("Frames processed per trial", "perception_frames_seen", 0),
         r("Wall time per frame (render + cloud + fit), median", "perception_frame_wall_ms_p50", 1, 1, " ms"),
     ]
-    return [f"Perception mode: {', '.join(f'`{m}`' for m in s['perception_modes'])}.", ""] + _table(
+    return [f"Perception mode: {', '.join(f'`{m}`' for m in s['perception_modes'])}.", ""] + markdown_table(
         ["Metric", "n", "median", "p95", "max"], rows
     )
 
@@ -417,7 +418,7 @@ def _table5(s: dict) -> list[str]:
     for key in sorted(set(s["failures"]) - listed):
         rows.append([key, "—", str(s["failures"][key]), "—", _seed_list(s["failure_seeds"][key])])
     rows.append([f"**Total failed** (of {s['n']})", "", f"**{s['n_failed']}**", f"**{PAPER_FAILED}** (of 150)", ""])
-    return _table(["Failure", "Phase", "This run", "Paper (M)", "Seeds"], rows)
+    return markdown_table(["Failure", "Phase", "This run", "Paper (M)", "Seeds"], rows)
 
 
 # ---------------------------------------------------------------------------
@@ -612,7 +613,7 @@ def _vs_section(run: RunDir, records: list[dict], scen: Scenario | None, other_r
         ]
     reasons = sorted(set(a["failures"]) | set(b["failures"]))
     rows += [[f"Failed: `{k}`", str(a["failures"].get(k, 0)), str(b["failures"].get(k, 0)), ""] for k in reasons]
-    lines += _table(["Metric", "A", "B", "Paired / note"], rows)
+    lines += markdown_table(["Metric", "A", "B", "Paired / note"], rows)
     tol = _tolerance_m(scen)
     common = set(c["common_seeds"])
     scatter_png = SCATTER_VS_FILE.replace(".png", f"_{_slug(other_dir)}.png")
@@ -682,7 +683,7 @@ def _sweep_section(records: list[dict], others: list[RunDir]) -> list[str]:
             ]
         )
     lines = ["## Sweep: cycle-time reduction of this run over each other run", ""]
-    lines += _table(
+    lines += markdown_table(
         ["Run B", "Planner", "Rest", "B cycle", "A cycle", "Paired seeds", "(B − A) / B, 95 % CI", "Paper"], rows
     )
     return lines + [""]
@@ -790,7 +791,7 @@ def _planner_section(run: RunDir, scen: Scenario | None, records: list[dict], ot
     runs = [(f"`{run.path.name}` (this run)", scen, records)]
     runs += [(f"`{o.path.name}`", o.scenario(), o.load_records()) for o in others]
     lines = ["## Planner × order", "", "Every run of this report, as measured (latency: wall clock).", ""]
-    return lines + _table(PLANNER_TABLE_HEADER, planner_rows(runs)) + [""]
+    return lines + markdown_table(PLANNER_TABLE_HEADER, planner_rows(runs)) + [""]
 
 
 def write_report(run_dir: str | Path, *, vs=None) -> Path:
