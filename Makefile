@@ -27,7 +27,8 @@ $(STAMP): $(PY) pyproject.toml | system-libs
 # baseline on the same 150 seeds, a sweep of the baseline's rest time on the
 # first 20 of them, the first 30 seeds again with ground-truth perception, and
 # one report with the side-by-sides and the sweep table; and the first 50 seeds in
-# the dynamic fidelity (contact catch, torque-driven throw), side by side.
+# the dynamic fidelity (contact catch, torque-driven throw), with uct and with
+# uct_online, side by side.
 CT := $(VENV)/bin/catchthrow
 SWEEP_TRIALS ?= 20
 DYNAMIC_TRIALS ?= 50
@@ -43,9 +44,11 @@ run: $(STAMP)
 	  --out runs/ground_truth_30
 	$(CT) experiment --scenario_name default --scenario_text 'simulation: {fidelity: dynamic}' --trials $(DYNAMIC_TRIALS) \
 	  --seed 300 --out runs/dynamic_$(DYNAMIC_TRIALS)
+	$(CT) experiment --scenario_name default --scenario_text 'simulation: {fidelity: dynamic}' --planner uct_online \
+	  --trials $(DYNAMIC_TRIALS) --seed 300 --out runs/dynamic_uct_online_$(DYNAMIC_TRIALS)
 	$(CT) report runs/default --vs runs/uct_online --vs runs/sequential_rest_300ms --vs runs/sequential_rest_000ms \
 	  --vs runs/sequential_rest_050ms --vs runs/sequential_rest_145ms --vs runs/ground_truth_30 \
-	  --vs runs/dynamic_$(DYNAMIC_TRIALS)
+	  --vs runs/dynamic_$(DYNAMIC_TRIALS) --vs runs/dynamic_uct_online_$(DYNAMIC_TRIALS)
 	@echo "Report: runs/default/report.md"
 
 chromium:

@@ -87,9 +87,11 @@ def test_a_dynamic_landing_agrees_with_eq11_from_the_recorded_release(dynamic_30
     flight_s = rec["landing"]["t_s"] - rec["release"]["t_r_s"]
     bound_m = 0.5 * 9.81 * scenario.simulation.plant_time_step_s * flight_s + 1e-3
     assert np.linalg.norm(predicted[:2] - np.asarray(rec["landing"]["point_m"])[:2]) < bound_m
-    # The release velocity is what the plant gave the ball, not eq. (10) written: it differs from J_v q̇_r.
+    # The release velocity is what the plant gave the ball, not eq. (10) written: it differs from J_v q̇_r
+    # (J_v of the hold point the release was trimmed for).
     rel = rec["release"]
-    v_jac = kinematics.point_velocity(rel["q_r"], rel["qd_r"])
+    p_hold = kinematics.P_GB_M + np.asarray(rec["hold_offset_sensed_mm"]) / 1000
+    v_jac = kinematics.point_velocity(rel["q_r"], rel["qd_r"], p_hold)
     assert rec["release_velocity_error_mps"] == pytest.approx(
         np.linalg.norm(np.asarray(rel["ball_velocity_mps"]) - v_jac)
     )
@@ -107,3 +109,20 @@ def test_the_live_view_draws_the_trial_and_its_contact_forces_on_localhost():
     assert rec["touched_hand"]  # the ball reached the hand within 0.8 s
     assert meshcat.HasPath("/drake/visualizer/iiwa14") and meshcat.HasPath("/drake/visualizer/wsg50")
     assert meshcat.HasPath("/drake/contact_forces")
+
+
+@pytest.mark.slow
+def test_the_release_trimmed_for_the_sensed_hold_point_lands_closer(dynamic_300):
+    """Seed 300 holds the ball ~25 mm from p_GB towards the finger tips: the
+    eq. (10) release planned at p_GB misses by ~68 mm; trimmed for the hold
+    point the finger pads sensed (within their noise of the plant's), it lands
+    within the target tolerance."""
+    rec = dynamic_300.record
+    assert rec["release_trim"] == "applied"
+    sensed, true = np.asarray(rec["hold_offset_sensed_mm"]), np.asarray(rec["hold_offset_mm"])
+    assert np.linalg.norm(true) > 10.0
+    assert np.all(np.abs(sensed - true) < 4.0)  # 1 mm noise per pad and axis, and the ball's settling
+    untrimmed = run_trial(load_scenario(scenario_text=DYNAMIC_GT + "\nthrow: {release_trim: none}"), 300).record
+    assert untrimmed["release_trim"] is None and untrimmed["hold_offset_sensed_mm"] is None
+    assert rec["landing_error_m"] < 0.041 < untrimmed["landing_error_m"]
+    assert rec["landing_error_m"] < 0.5 * untrimmed["landing_error_m"]

@@ -85,6 +85,26 @@ def test_no_decision_system_reads_the_plants_ball_state(mode, design):
         assert _readers_of_the_true_ball(h) == {(predictor, "ball_state")}
 
 
+@pytest.mark.parametrize("mode", ["camera", "ground_truth"])
+def test_the_dynamic_hand_senses_the_held_ball_by_touch_only(mode, design):
+    """Dynamic fidelity: the release trim's hold point comes from the finger
+    pads (the plant's contact results, expressed with the arm's encoders),
+    never from the plant's ball state or body poses."""
+    scenario = load_scenario(
+        scenario_name="default", scenario_text=f"perception: {{mode: {mode}}}\nsimulation: {{fidelity: dynamic}}"
+    )
+    h = build_diagram(scenario, design, 300)
+    plant = h.station.plant
+    tactile = h.diagram.GetSubsystemByName("finger_tactile_sensor")
+    assert _inputs_of(h, h.planner)["ball_in_hand"] == (tactile.get_name(), "ball_in_hand")
+    assert _inputs_of(h, tactile) == {
+        "contact_results": (plant.get_name(), plant.get_contact_results_output_port().get_name()),
+        "iiwa_state": (plant.get_name(), plant.get_state_output_port(h.station.iiwa).get_name()),
+    }
+    readers = _readers_of_the_true_ball(h)
+    assert readers == (set() if mode == "camera" else {(h.predictor.get_name(), "ball_state")})
+
+
 # --- the planner confirms from the prediction ---------------------------------
 
 
@@ -114,7 +134,7 @@ def _crossing(p_c_m, t_hit_s, offset_m=(0.0, 0.0, 0.0), v_mps=(-3.0, 0.0, 0.0)):
 def test_the_planner_has_no_ball_state_input(scenario, design):
     planner, _, _ = _planner_sim(scenario, design)
     names = {planner.get_input_port(i).get_name() for i in range(planner.num_input_ports())}
-    assert names == {"prediction", "catch_plan", "iiwa_state", "wsg_state"}
+    assert names == {"prediction", "catch_plan", "iiwa_state", "wsg_state", "ball_in_hand"}
 
 
 @pytest.mark.parametrize("t_hit_s", [0.1, 0.13])

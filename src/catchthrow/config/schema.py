@@ -171,6 +171,9 @@ class Gripper:
             hand before 110 mm fingers can close; see README, Fidelity).
         slip_threshold_m: `dynamic` fidelity: the held ball moving this far
             relative to the fingers between t_c and t_r is `grasp_slip`.
+        tactile_noise_std_m: `dynamic` fidelity: noise (per axis) of each
+            finger pad's tactile reading of where the ball presses it
+            (systems/tactile_sensor.py).
     """
 
     open_width_m: float = bounded(0.110, 0.0, 0.110, "m (WSG 50 stroke)", low_open=True)
@@ -181,6 +184,7 @@ class Gripper:
     friction_coefficient: float = bounded(0.8, 0.0, 2.0, low_open=True)
     preclose_width_m: float = bounded(0.080, 0.0, 0.110, "m", low_open=True)
     slip_threshold_m: float = bounded(0.005, 0.0, 0.1, "m", low_open=True)
+    tactile_noise_std_m: float = bounded(0.001, 0.0, 0.02, "m")
 
 
 @dc.dataclass
@@ -264,6 +268,10 @@ class Throw:
             throw's peak, which is never below the release speed; a lower
             cap forces a longer path to q_r and a higher peak).
         sequential_rest_s: the baseline's rest between stop and throw.
+        release_trim: `dynamic` fidelity: "tactile" corrects the release
+            joint velocity for where the finger pads sense the ball
+            (planning/release_trim.py); "none" releases as planned for p_GB
+            (eq. 10).
     """
 
     planner: str = one_of("uct", "uct_library", "uct_online", "sequential")
@@ -272,6 +280,7 @@ class Throw:
     final_offset_s: float = bounded(0.60, 0.05, 6.0, "s")
     release_speed_fraction_max: float = bounded(0.95, 0.0, 1.0, low_open=True)
     sequential_rest_s: float = bounded(0.300, 0.0, 5.0, "s")
+    release_trim: str = one_of("tactile", "none")
 
 
 @dc.dataclass

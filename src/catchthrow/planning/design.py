@@ -87,6 +87,7 @@ NOT_DESIGN_INPUTS = frozenset(
         "catch.commit_before_intercept_s",
         "throw.planner",  # the design is the uct one; `sequential` throws to the same release state
         "throw.sequential_rest_s",
+        "throw.release_trim",  # corrects a trial's throw for the sensed hold point, after the design
         "perception.mode",  # the design plans from the launch state seen `perception.delay_s` late
         "perception.camera_position_m",
         "perception.camera_look_at_m",

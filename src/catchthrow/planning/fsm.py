@@ -16,6 +16,7 @@ import numpy as np
 
 from catchthrow.planning.catch import CatchPlan
 from catchthrow.planning.failure import FailureReason
+from catchthrow.planning.release_trim import TrimResult
 from catchthrow.planning.throw import ThrowPlan
 
 
@@ -52,6 +53,11 @@ class FsmState:
     failure_message: str | None = None
     closest_approach_m: float = field(default=float("inf"))
     t_close_s: float | None = None  # dynamic fidelity: when the fingers began closing on the arriving ball
+    # dynamic fidelity: the release corrected for the hold point the finger
+    # pads sensed (planning.release_trim; None until it was tried).
+    release_trim: TrimResult | None = None  # the last trim applied (or why none was)
+    release_trims: int = 0  # how many were applied
+    t_hold_checked_s: float | None = None  # when the pads were last read for it
 
     def __deepcopy__(self, memo):
         # Immutable by construction (frozen, replaced on change, arrays never

@@ -7,6 +7,7 @@ Evaluation is vectorised over time and joints. No Drake here.
 from __future__ import annotations
 
 import bisect
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -307,6 +308,43 @@ class QuinticHermiteTrajectory(_PiecewisePolynomial):
         c4 = (-30 * h + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T**2) / (2 * T**4)
         c5 = (12 * h - 6 * (v1 + v0) * T + (a1 - a0) * T**2) / (2 * T**5)
         super().__init__(times_s=t, coefficients=np.stack([c0, c1, c2, c3, c4, c5], axis=1))
+
+
+class PiecewisePolynomialTrajectory(_PiecewisePolynomial):
+    """Any piecewise polynomial in the shared representation (the sum of two
+    trajectories, `add_trajectories`); a piecewise cubic keeps the exact
+    limit check."""
+
+
+def _taylor_shift(c: np.ndarray, d: float) -> np.ndarray:
+    """Coefficients (P, J) in τ re-expressed in τ' = τ − d."""
+    out = np.zeros_like(c)
+    for p in range(c.shape[0]):
+        for i in range(p, c.shape[0]):
+            out[p] += math.comb(i, p) * c[i] * d ** (i - p)
+    return out
+
+
+def add_trajectories(a: _PiecewisePolynomial, b: _PiecewisePolynomial) -> PiecewisePolynomialTrajectory:
+    """a + b on a's time span, b counted as zero outside its own span (so b
+    should start and end at rest, with zero value, where a continues). The
+    pieces are split at the union of both knot sequences; the degree is the
+    larger of the two."""
+    t_a, t_b = np.asarray(a.times_s), np.asarray(b.times_s)
+    inner = t_b[(t_b > t_a[0]) & (t_b < t_a[-1])]
+    times = np.union1d(t_a, inner)
+    order = max(a.coefficients.shape[1], b.coefficients.shape[1])
+    coefficients = np.zeros((len(times) - 1, order, a.num_joints))
+    for k, t0 in enumerate(times[:-1]):
+        t_mid = 0.5 * (t0 + times[k + 1])
+        for traj in (a, b):
+            tt = np.asarray(traj.times_s)
+            if not tt[0] <= t_mid <= tt[-1]:
+                continue
+            i = min(max(int(np.searchsorted(tt, t_mid, side="right")) - 1, 0), len(tt) - 2)
+            c = traj.coefficients[i]
+            coefficients[k, : c.shape[0]] += _taylor_shift(c, t0 - float(tt[i]))
+    return PiecewisePolynomialTrajectory(times_s=times, coefficients=coefficients)
 
 
 TRAJECTORY_ORDERS = {"cubic": CubicHermiteTrajectory, "quintic": QuinticHermiteTrajectory}

@@ -26,7 +26,7 @@ violates (paper Table 5):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,6 +40,7 @@ from catchthrow.planning.hermite import (
 )
 from catchthrow.planning.release import FixedRelease, final_state, throw_trajectory
 from catchthrow.planning.throw_eval import throw_basis
+from catchthrow.robot import kinematics
 from catchthrow.robot.limits import (
     ACCELERATION_LIMIT_RADPS2,
     POSITION_LIMIT_RAD,
@@ -61,6 +62,9 @@ class ThrowPlan:
     qd_start_radps: np.ndarray  # q̇_s for γ
     phases: list[tuple[str, float, float]]  # [(name, t_start_s, t_end_s)]
     release_source: str = "fixed"  # "fixed" (uct, sequential), "library" or "online"
+    # Where the hand holds the ball (gripper frame): p_GB as planned; the
+    # sensed hold point once the release is trimmed for it (planning.release_trim).
+    p_G_ball_m: np.ndarray = field(default_factory=lambda: kinematics.P_GB_M.copy())
 
 
 @dataclass(frozen=True)

@@ -140,7 +140,7 @@ SUMMARIZED_OVER_ALL = (
 # Contact physics (dynamic fidelity; absent from kinematic records).
 SUMMARIZED_CONTACT = (
     "release_velocity_error_mps", "ball_slip_in_hand_mm", "tracking_error_at_release_rad", "torque_saturation_s",
-    "peak_contact_force_n",
+    "peak_contact_force_n", "release_trim_radps",
 )
 SUMMARIZED_PERCEPTION = (
     "perception_t_usable_prediction_s", "perception_t_first_detection_s", "perception_frames_seen",
@@ -187,6 +187,13 @@ def summarize(records: list[dict]) -> dict:
         **{key: _summary(r.get(key) for r in records) for key in SUMMARIZED_CONTACT},
         "peak_torque_demand_ratio_max": _summary(
             max(r["peak_torque_demand_ratio"]) if r.get("peak_torque_demand_ratio") else None for r in records
+        ),
+        "hold_offset_mm": _summary(
+            float(np.linalg.norm(r["hold_offset_mm"])) if r.get("hold_offset_mm") else None for r in records
+        ),
+        "release_trims": (
+            sum(r.get("release_trim") == "applied" for r in records),
+            sum(r.get("release_trim") is not None for r in records),
         ),
         "modes": sorted({str(r.get("mode")) for r in records}),
         "failures": dict(failures),
@@ -595,9 +602,16 @@ def _vs_section(run: RunDir, records: list[dict], scen: Scenario | None, other_r
             return f"{_f(s[key]['median'], digits, scale)} / {_f(s[key]['max'], digits, scale)}{unit}"
 
         rows += [
-            ["Release velocity error ‖v_ball − J_v q̇_r‖, median / max",
+            ["Release velocity error ‖v_ball − J_v q̇_r‖ (at the planned hold point), median / max",
              med_max(a, "release_velocity_error_mps", 3, unit=" m/s"), med_max(b, "release_velocity_error_mps", 3, unit=" m/s"),
              "dynamic only"],
+            ["Held ball's distance from p_GB at release, median / max",
+             med_max(a, "hold_offset_mm", 1, unit=" mm"), med_max(b, "hold_offset_mm", 1, unit=" mm"),
+             "measured on the plant"],
+            ["Release trimmed for the hold point the pads sensed (applied / tried)",
+             "{} / {}".format(*a["release_trims"]), "{} / {}".format(*b["release_trims"]), "dynamic only"],
+            ["Release trim max |Δq̇_r|, median / max",
+             med_max(a, "release_trim_radps", 3, unit=" rad/s"), med_max(b, "release_trim_radps", 3, unit=" rad/s"), ""],
             ["Ball slip in the hand t_c → t_r, median / max",
              med_max(a, "ball_slip_in_hand_mm", 2, unit=" mm"), med_max(b, "ball_slip_in_hand_mm", 2, unit=" mm"), ""],
             ["Arm tracking error at t_r, median / max",

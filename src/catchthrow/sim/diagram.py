@@ -25,7 +25,7 @@ from pydrake.systems.primitives import Saturation
 from catchthrow.config import Scenario
 from catchthrow.planning.design import ThrowDesign
 from catchthrow.planning.throw import throw_speed_ratio_fn
-from catchthrow.robot import kinematics
+from catchthrow.robot import kinematics, models
 from catchthrow.robot.control_plant import make_control_plant
 from catchthrow.robot.limits import TORQUE_LIMIT_NM
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
@@ -36,6 +36,7 @@ from catchthrow.systems.gripper_controller import GripperController
 from catchthrow.systems.payload_switch import PayloadSwitch
 from catchthrow.systems.planner import DYNAMIC_CONFIRMATION_DELAY_S, MotionPlanner
 from catchthrow.systems.station import Station, add_station
+from catchthrow.systems.tactile_sensor import FingerTactileSensor
 
 
 @dataclass
@@ -129,6 +130,22 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
     builder.Connect(plant.get_state_output_port(station.wsg), planner.GetInputPort("wsg_state"))
     if camera is not None:
         builder.Connect(planner.GetOutputPort("fsm"), predictor.GetInputPort("fsm"))
+    if scenario.simulation.fidelity == "dynamic":
+        # Where the finger pads feel the held ball: the release trim's input.
+        tactile = builder.AddNamedSystem(
+            "finger_tactile_sensor",
+            FingerTactileSensor(
+                ball_body_index=station.ball_body.index(),
+                finger_body_indices=[plant.GetBodyByName(name, station.wsg).index() for name in models.WSG_FINGER_LINKS],
+                base_m=scenario.base_position_m(),
+                noise_std_m=scenario.gripper.tactile_noise_std_m,
+                step_s=dt,
+                seed=[scenario.random_seed, trial_seed, 2],
+            ),
+        )
+        builder.Connect(plant.get_contact_results_output_port(), tactile.GetInputPort("contact_results"))
+        builder.Connect(plant.get_state_output_port(station.iiwa), tactile.GetInputPort("iiwa_state"))
+        builder.Connect(tactile.GetOutputPort("ball_in_hand"), planner.GetInputPort("ball_in_hand"))
 
     c = scenario.controller
     n = kinematics.NUM_JOINTS

@@ -97,6 +97,7 @@ class ContactMeasurements:
     torque_saturation_s: float  # time with some joint's demand above its limit
     torque_saturation_in_throw_s: float  # ... of it between t_c and t_r
     restitution_simulated: float | None  # the ball's rebound the plant simulates (calibration)
+    hold_point_at_release_m: np.ndarray | None  # the held ball's centre in the gripper frame just before t_r
 
 
 @dataclass(frozen=True)
@@ -144,6 +145,7 @@ class SimulationMonitor:
         self._ball_body_index = station.ball_body.index()
         self._robot_body_indices = {int(b) for inst in (station.iiwa, station.wsg) for b in plant.GetBodyIndices(inst)}
         self._p_G_hold_m: np.ndarray | None = None
+        self._p_G_last_m: np.ndarray | None = None
         self._touched = False
         self._peak_contact_force_n = 0.0
         self._slip_max_m = 0.0
@@ -182,6 +184,7 @@ class SimulationMonitor:
             torque_saturation_s=float(self._saturation_s),
             torque_saturation_in_throw_s=float(self._saturation_throw_s),
             restitution_simulated=None if bc is None else float(bc.restitution),
+            hold_point_at_release_m=self._p_G_last_m,
         )
 
     def __call__(self, root_context):
@@ -247,6 +250,7 @@ class SimulationMonitor:
                 self._p_G_hold_m = p_G
             moved_m = float(np.linalg.norm(p_G - self._p_G_hold_m))
             if t < throw.t_release_s:
+                self._p_G_last_m = p_G
                 self._slip_max_m = max(self._slip_max_m, moved_m)
                 if moved_m > self._s.ball.radius_m:  # the ball is no longer between the fingers
                     self._drop_t_s = float(t)

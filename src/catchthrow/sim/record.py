@@ -153,6 +153,11 @@ class ContactRecord:
     ball_restitution_simulated: float | None  # the ball's rebound in this plant (calibrated to its step)
     touched_hand: bool
     release_disturbed_t_s: float | None  # first contact after the ball was let go
+    hold_offset_mm: Vector | None = None  # the held ball's centre − p_GB in the gripper frame, just before t_r
+    hold_offset_sensed_mm: Vector | None = None  # the same, as the finger pads sensed it for the trim
+    release_trim: str | None = None  # "applied", or why the release was not trimmed (None: not tried)
+    release_trim_radps: float | None = None  # max_j |Δq̇_r,j| of the trim
+    release_trims: int | None = None  # how many trims were applied (the ball moved in the hand: trimmed again)
 
     def to_json_dict(self) -> dict:
         return {
@@ -165,6 +170,11 @@ class ContactRecord:
             "ball_restitution_simulated": self.ball_restitution_simulated,
             "touched_hand": self.touched_hand,
             "release_disturbed_t_s": self.release_disturbed_t_s,
+            "hold_offset_mm": _list(self.hold_offset_mm),
+            "hold_offset_sensed_mm": _list(self.hold_offset_sensed_mm),
+            "release_trim": self.release_trim,
+            "release_trim_radps": self.release_trim_radps,
+            "release_trims": self.release_trims,
         }
 
 
@@ -424,6 +434,21 @@ def _phases(scenario: Scenario, fsm: FsmState, landing: LandingRecord | None) ->
     return tuple(out)
 
 
+def _hold_and_trim(contact, fsm: FsmState) -> dict:
+    """The hold point (measured on the plant, and as the pads sensed it) and the release trim."""
+    out = {}
+    if contact.hold_point_at_release_m is not None:
+        out["hold_offset_mm"] = _vector((contact.hold_point_at_release_m - kinematics.P_GB_M) * 1e3)
+    trim = fsm.release_trim
+    if trim is not None:
+        out["release_trim"] = trim.reason
+        out["release_trim_radps"] = float(np.max(np.abs(trim.delta_qd_radps)))
+        out["release_trims"] = int(fsm.release_trims)
+        if trim.p_G_ball_m is not None:
+            out["hold_offset_sensed_mm"] = _vector((trim.p_G_ball_m - kinematics.P_GB_M) * 1e3)
+    return out
+
+
 def simulated_record(
     scenario: Scenario,
     seed: int,
@@ -457,7 +482,8 @@ def simulated_record(
     if throw is not None and outcome.release is not None:
         q_r = throw.trajectory.position(throw.t_release_s)
         qd_r = throw.trajectory.velocity(throw.t_release_s)
-        v0_planned = kinematics.point_velocity(q_r, qd_r)  # eq. (10)
+        # eq. (10) at the point the release was planned for (p_GB, or the sensed hold point once trimmed)
+        v0_planned = kinematics.point_velocity(q_r, qd_r, throw.p_G_ball_m)
         p_r = outcome.release.ball_position_m
         if p_r is None:  # kinematic: the ball is let go at p_GB of q_r
             p_r = kinematics.point_position(q_r) + scenario.base_position_m()
@@ -524,6 +550,7 @@ def simulated_record(
             ball_restitution_simulated=contact.restitution_simulated,
             touched_hand=contact.touched_hand,
             release_disturbed_t_s=contact.disturbed_t_s,
+            **_hold_and_trim(contact, fsm),
         ),
         perception_metrics=perception,
         trace_path="trace.npz",

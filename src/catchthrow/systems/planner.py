@@ -50,6 +50,7 @@ from catchthrow.planning.catch import CatchPlan, NoCatch
 from catchthrow.planning.design import ThrowDesign
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.fsm import FsmState, Mode
+from catchthrow.planning.release_trim import TrimResult, trim_release
 from catchthrow.planning.throw import ThrowRejected, plan_throw
 from catchthrow.robot import kinematics, models
 
@@ -59,11 +60,15 @@ MISS_GRACE_S = 0.08
 # shrinks slower than this, while at least this much wider than fully closed.
 STALL_SPEED_MPS = 0.02
 STALL_MARGIN_M = 0.004
-# Dynamic fidelity: fingers commanded open at t_r let go of the squeezed ball
-# 4.5 ms later (measured on seeds 300-319, ground truth: every one 4.5 ms at a
-# 0.5 ms plant step), while the hand already decelerates after the release
-# knot, so the opening starts this much before t_r.
-RELEASE_LEAD_S = 0.0045
+# Dynamic fidelity: fingers commanded open let go of the squeezed ball about
+# 3.5-4 ms later, while the hand already decelerates after the release knot
+# (and, before it, still accelerates: the cubic's q̈(t_r⁻)), so the opening
+# starts this much before t_r. Chosen on calibration seeds 1000-1011 (ground
+# truth, uct_online), disjoint from the trial seeds: median landing error
+# 6.6 / 6.3 / 6.0 / 14.5 mm and release velocity error 0.018 / 0.012 /
+# 0.018 / 0.035 m/s with a 3.0 / 3.5 / 4.0 / 4.5 ms lead (at 4.5 ms the ball
+# leaves one plant step before t_r, while the arm still accelerates).
+RELEASE_LEAD_S = 0.0035
 # Dynamic fidelity: how long after the planned intercept the fingers' stall
 # confirms the grasp, for the grasp selector to judge the throw from the state
 # it will start from. Set from 19 ms measured on seed 300 (ground truth) when
@@ -71,6 +76,15 @@ RELEASE_LEAD_S = 0.0045
 # tips it is 16-17 ms (seeds 300-304). Kept at 20 ms: the records and README
 # numbers were measured with it.
 DYNAMIC_CONFIRMATION_DELAY_S = 0.020
+# Dynamic fidelity: the release is trimmed for the hold point the finger pads
+# sense this long after t_c (the caught ball has stopped moving in the hand:
+# the fingers stalled on it at t_c), and not later than this before t_r.
+HOLD_SETTLE_S = 0.030
+MIN_TRIM_LEAD_S = 0.050
+# ... and looked at again this often, trimmed again when the ball has moved
+# this far in the hand (the pads' noise alone: ~1.6 mm between two readings).
+RETRIM_PERIOD_S = 0.030
+RETRIM_MOVE_M = 0.003
 
 
 def close_lead_s(scenario: Scenario) -> float:
@@ -96,6 +110,10 @@ class MotionPlanner(LeafSystem):
             online_release.warm_up(design.library, scenario.throw.order)
         self._close_lead_s = close_lead_s(scenario)
         self._wsg_state = self.DeclareVectorInputPort("wsg_state", BasicVector(4))
+        # Dynamic fidelity: where the finger pads sense the held ball (systems/tactile_sensor.py).
+        self._ball_in_hand = self.DeclareAbstractInputPort("ball_in_hand", AbstractValue.Make(None))
+        self._trims = self._dynamic and scenario.throw.release_trim == "tactile"
+        self._landing_z_m = scenario.target.height_m + scenario.ball.radius_m
         self._fsm = self.DeclareAbstractState(AbstractValue.Make(FsmState()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(scenario.simulation.time_step_s, 0.0, self._update)
         self.DeclareVectorOutputPort("iiwa_desired_state", BasicVector(14), self._calc_desired)
@@ -125,6 +143,8 @@ class MotionPlanner(LeafSystem):
             return fsm
         if fsm.mode == Mode.PRE_GRASP:
             return self._pre_grasp(context, fsm, t)
+        if self._trims and fsm.mode in (Mode.GRASP_SUCCESS, Mode.THROW):
+            fsm = self._trim_release(context, fsm, t)
         if fsm.mode == Mode.GRASP_SUCCESS and t >= fsm.throw.t_start_s - 1e-9:
             return fsm.enter(Mode.THROW, t)
         if fsm.mode == Mode.THROW and t >= fsm.throw.t_release_s - 1e-9:
@@ -198,6 +218,32 @@ class MotionPlanner(LeafSystem):
                 f"the fingers closed on nothing ({width_m * 1000:.1f} mm open at t = {t:.3f} s)",
             ), False
         return fsm, closest_m < self._scenario.catch.epsilon_c_m
+
+    def _trim_release(self, context, fsm: FsmState, t: float) -> FsmState:
+        """Once the held ball has settled, correct the release for where the
+        finger pads sense it (planning.release_trim); look again every
+        RETRIM_PERIOD_S until MIN_TRIM_LEAD_S before t_r, and trim again if
+        the ball has moved in the hand by more than RETRIM_MOVE_M."""
+        throw = fsm.throw
+        checked = fsm.t_hold_checked_s
+        due_s = max(fsm.t_c_s + HOLD_SETTLE_S, throw.t_start_s) if checked is None else checked + RETRIM_PERIOD_S
+        if t > throw.t_release_s - MIN_TRIM_LEAD_S:
+            if fsm.release_trim is None:
+                return replace(fsm, release_trim=TrimResult(None, np.zeros(7), np.zeros(3), "no tactile reading before t_r"))
+            return fsm
+        if t < due_s - 1e-9:
+            return fsm
+        p_G_ball = self._ball_in_hand.Eval(context)
+        if p_G_ball is None:
+            return fsm
+        last = fsm.release_trim
+        fsm = replace(fsm, t_hold_checked_s=t)
+        if last is not None and last.throw is not None and np.linalg.norm(p_G_ball - last.p_G_ball_m) < RETRIM_MOVE_M:
+            return fsm
+        result = trim_release(throw, t, p_G_ball, self._base_m, self._landing_z_m)
+        if result.throw is None:  # refused: a trim already applied stays
+            return fsm if last is not None and last.throw is not None else replace(fsm, release_trim=result)
+        return replace(fsm, throw=result.throw, release_trim=result, release_trims=fsm.release_trims + 1)
 
     def _closing_time_s(self, plan: CatchPlan, context) -> float:
         """When the fingers start closing: `close_lead_s` (pre-closed opening to

@@ -45,6 +45,7 @@ WSG_BODY = "wsg_body"
 # The fingers reach this far out of the palm along +y of G (wsg50.sdf: 110 mm boxes from the palm face).
 WSG_FINGER_TIP_Y_M = 0.11
 WSG_FINGER_JOINT_NAMES = ("left_finger_sliding_joint", "right_finger_sliding_joint")
+WSG_FINGER_LINKS = ("left_finger", "right_finger")
 BALL_BODY = ball.BODY_NAME
 
 
