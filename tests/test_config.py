@@ -56,7 +56,7 @@ def test_bad_values_name_the_key(text, key):
     with pytest.raises(ScenarioError) as e:
         load_scenario(scenario_text=text)
     message = str(e.value)
-    assert message.startswith(key)
+    assert message.removeprefix("--scenario_text: ").startswith(key)
     assert "\n" not in message
 
 

@@ -112,17 +112,17 @@ def test_the_live_view_draws_the_trial_and_its_contact_forces_on_localhost():
 
 
 @pytest.mark.slow
-def test_the_release_trimmed_for_the_sensed_hold_point_lands_closer(dynamic_300):
-    """Seed 300 holds the ball ~25 mm from p_GB towards the finger tips: the
-    eq. (10) release planned at p_GB misses by ~68 mm; trimmed for the hold
+def test_the_release_trimmed_for_the_sensed_hold_point_lands_closer():
+    """Seed 301 holds the ball ~27 mm from p_GB towards the finger tips: the
+    eq. (10) release planned at p_GB misses by ~89 mm; trimmed for the hold
     point the finger pads sensed (within their noise of the plant's), it lands
-    within the target tolerance."""
-    rec = dynamic_300.record
+    within ~9 mm."""
+    rec = run_trial(load_scenario(scenario_text=DYNAMIC_GT), 301).record
     assert rec["release_trim"] == "applied"
     sensed, true = np.asarray(rec["hold_offset_sensed_mm"]), np.asarray(rec["hold_offset_mm"])
     assert np.linalg.norm(true) > 10.0
     assert np.all(np.abs(sensed - true) < 4.0)  # 1 mm noise per pad and axis, and the ball's settling
-    untrimmed = run_trial(load_scenario(scenario_text=DYNAMIC_GT + "\nthrow: {release_trim: none}"), 300).record
+    untrimmed = run_trial(load_scenario(scenario_text=DYNAMIC_GT + "\nthrow: {release_trim: none}"), 301).record
     assert untrimmed["release_trim"] is None and untrimmed["hold_offset_sensed_mm"] is None
     assert rec["landing_error_m"] < 0.041 < untrimmed["landing_error_m"]
     assert rec["landing_error_m"] < 0.5 * untrimmed["landing_error_m"]

@@ -9,6 +9,7 @@ workers can unpickle them (they import this module by name).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import random
@@ -483,6 +484,42 @@ def test_sigkill_mid_run_then_resume(reference, scenario, tmp_path):
     assert summary.n_resumed == len(killed_at)
     _assert_valid_jsonl(tmp_path, N)
     assert _stripped(tmp_path) == _stripped(reference[0])  # same as the uninterrupted run
+
+
+def _live_processes_in_group(pgid: int) -> list[int]:
+    """Processes of a process group that still run (zombies waiting for a reaper do not)."""
+    alive = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        state, group = fields[0], int(fields[2])
+        if group == pgid and state != "Z":
+            alive.append(int(stat.parent.name))
+    return alive
+
+
+def test_workers_die_with_a_sigkilled_parent_and_the_run_resumes(reference, scenario, tmp_path):
+    """kill -9 of the experiment's process alone (not its group): its workers
+    and the resource tracker are gone 5 s later, and a re-run resumes to the
+    records of an uninterrupted run."""
+    proc = _start_runner(tmp_path, N)
+    pgid = proc.pid  # its own session and group
+    try:
+        _wait_for_lines(tmp_path / "trials.jsonl", 3, proc)
+        assert len(_live_processes_in_group(pgid)) >= 3  # the parent, two workers (and the tracker)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        time.sleep(5.0)
+        survivors = _live_processes_in_group(pgid)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(pgid, signal.SIGKILL)
+    assert survivors == [], f"still running 5 s after the parent was killed: {survivors}"
+    run_experiment(scenario, trials=N, base_seed=BASE, workers=2, out_dir=tmp_path, trial_fn=fake_trial, progress=False)
+    _assert_valid_jsonl(tmp_path, N)
+    assert _stripped(tmp_path) == _stripped(reference[0])
 
 
 def test_ctrl_c_stops_cleanly_and_leaves_a_valid_file(scenario, tmp_path):

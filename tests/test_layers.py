@@ -1,6 +1,6 @@
 """The package's layers, read from its own imports: no module imports a higher layer.
 
-The order (README, Architecture): physics, files < config < robot < planning <
+The order (README, Architecture): physics, files, seeds < config < robot < planning <
 perception < systems < sim < runner < reporting < cli. Pure layers (physics,
 config's schema, planning, perception) hold no Drake systems.
 """
@@ -13,9 +13,9 @@ import pytest
 import catchthrow
 
 PACKAGE_DIR = Path(catchthrow.__file__).parent
-LAYERS = ("physics", "files", "config", "robot", "planning", "perception", "systems", "sim", "runner", "reporting", "cli")
+LAYERS = ("physics", "files", "seeds", "config", "robot", "planning", "perception", "systems", "sim", "runner", "reporting", "cli")
 # Pure math: may use numpy/scipy, not Drake's systems framework or plant.
-PURE_LAYERS = ("physics", "files", "planning", "perception")
+PURE_LAYERS = ("physics", "files", "seeds", "planning", "perception")
 
 
 def _layer(module: str) -> str:
@@ -82,3 +82,32 @@ def test_the_check_sees_an_upward_import(tmp_path):
     f = tmp_path / "m.py"
     f.write_text("def f():\n    from catchthrow.reporting.plots import trial_figures\n")
     assert "catchthrow.reporting.plots" in _imports(f)
+
+
+def test_every_random_consumer_draws_its_own_stream():
+    """Issue 14: the launcher and the grasp selector were both seeded
+    [300, trial seed, 0] and drew the same numbers; now each consumer has its
+    own child of the (scenario seed, trial seed) SeedSequence."""
+    import numpy as np
+
+    from catchthrow import seeds
+
+    first = {c: seeds.rng(c, 300, 300).random(4) for c in seeds.CONSUMERS}
+    for a in seeds.CONSUMERS:
+        for b in seeds.CONSUMERS:
+            if a != b:
+                assert not np.allclose(first[a], first[b]), (a, b)
+    np.testing.assert_array_equal(seeds.rng("launcher", 300, 300).random(4), first["launcher"])  # reproducible
+    assert not np.allclose(seeds.rng("camera_noise", 300, 300, 1).random(4), seeds.rng("camera_noise", 300, 300, 2).random(4))
+    assert not np.allclose(seeds.rng("launcher", 300, 301).random(4), first["launcher"])
+
+
+def test_no_module_seeds_a_generator_of_its_own():
+    """Every generator comes from catchthrow.seeds."""
+    import re
+
+    for name, path in MODULES:
+        if name == "catchthrow.seeds":
+            continue
+        text = Path(path).read_text()
+        assert not re.search(r"default_rng\(|SeedSequence\(|RandomState\(|np\.random\.seed\(", text), name

@@ -21,11 +21,12 @@ from catchthrow.sim.diagram import build_diagram
 from catchthrow.sim.trial import run_trial
 
 # Camera perception with 10× the default depth noise. On this seed the
-# estimate put the ball within ε_c of the hand at t_c = 0.612 s while the
-# true ball was still 51.5 mm away; the code that confirmed from the plant's
-# true ball state waited until 0.613 s and recorded a success.
+# estimate put the ball within ε_c of the hand at t_c = 0.603 s while the
+# true ball was still 51.8 mm away (found among seeds 300–346 with the
+# seed streams of catchthrow.seeds; before them seed 334 did the same, and
+# the code that confirmed from the plant's true ball state recorded a success).
 NOISY_CAMERA = "perception: {mode: camera, depth_noise_std_m: 0.03}"
-MISSED_GRASP_SEED = 334
+MISSED_GRASP_SEED = 340
 
 
 # --- the wiring ---------------------------------------------------------------

@@ -46,14 +46,14 @@ def test_a_sum_of_piecewise_polynomials_is_the_pointwise_sum(seed, quintic):
 @pytest.fixture(scope="module", params=["cubic", "quintic"])
 def dynamic_throw(request, scenario, design):
     """A throw from a design catch state to the design's release posture at
-    half its release speed (room below the rated speed for a trim; the
-    trim aims wherever the untrimmed throw lands), of either order."""
+    half its release speed, 0.15 s slower (room below the rated speed for a
+    trim; the trim aims wherever the untrimmed throw lands), of either order."""
     release = design.fixed_release
     q_r, qd_r = np.asarray(release.release.q_r_rad), 0.5 * np.asarray(release.release.qd_r_radps)
     for q_c, qd_c in design.catch_states:
         traj, t_r = throw_segment(
             request.param, T_C_S, np.asarray(q_c), 0.5 * np.asarray(qd_c), None, q_r, qd_r,
-            release.release_offset_s, release.final_offset_s,
+            release.release_offset_s + 0.15, release.final_offset_s + 0.15,
         )
         if traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS) < 0.9:
             return scenario, ThrowPlan(traj, T_C_S, t_r, q_r, qd_r, 0.5 * np.asarray(qd_c), [("THROW", T_C_S, t_r)])

@@ -17,6 +17,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 EXIT_BAD_INPUT = 2
@@ -24,6 +25,52 @@ EXIT_BAD_INPUT = 2
 
 class BadInput(Exception):
     pass
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """Argparse errors as one line (`catchthrow <command>: <what>`), exit 2,
+    without the usage block (`--help` still prints it)."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message}\n")
+
+
+# Flags that set a scenario field: an error about the field names the flag.
+FLAG_FOR_FIELD = {
+    "throw.planner": "--planner", "throw.order": "--order", "throw.sequential_rest_s": "--rest_s",
+}
+
+
+# Wall time of one trial on one core, roughly (README: 3.9 s camera, 1.5 s ground truth; dynamic about twice).
+ROUGH_TRIAL_WALL_S = {"camera": 4.0, "ground_truth": 1.5}
+
+
+def _output_path(flag: str, path: str | Path, *, directory: bool) -> Path:
+    """Refuse, before any computation, an output path that cannot be written:
+    a file where a directory is wanted (or the reverse), or a parent that is
+    missing, not a directory, or not writable."""
+    path = Path(path)
+    if path.exists():
+        if directory and not path.is_dir():
+            raise BadInput(f"{flag}: {path} exists and is not a directory")
+        if not directory and path.is_dir():
+            raise BadInput(f"{flag}: {path} is a directory (allowed: a file path)")
+        if not os.access(path, os.W_OK):
+            raise BadInput(f"{flag}: {path} is not writable")
+        return path
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise BadInput(f"{flag}: {path} cannot be created ({parent} is not a directory)")
+    if not directory and parent != path.parent:
+        raise BadInput(f"{flag}: {path} cannot be written ({path.parent} does not exist)")
+    try:  # a real probe (permission bits do not tell for root, or for /proc)
+        probe = tempfile.mkdtemp(prefix=".catchthrow_probe_", dir=parent)
+        os.rmdir(probe)
+    except OSError as e:
+        raise BadInput(f"{flag}: {path} cannot be created in {parent} ({e.strerror})") from None
+    return path
 
 
 def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
@@ -44,7 +91,14 @@ def _scenario(args, **overrides):
         given = {section: fields for section, fields in given.items() if fields}
         if given:
             scenario = with_overrides(scenario, **given)
-            validate(scenario)
+            try:
+                validate(scenario)
+            except ScenarioError as e:
+                key = str(e).split(":", 1)[0]
+                flags = {FLAG_FOR_FIELD[f"{sec}.{k}"] for sec, fields in given.items() for k in fields}
+                if FLAG_FOR_FIELD.get(key) in flags:
+                    raise ScenarioError(f"{FLAG_FOR_FIELD[key]}:{str(e).split(':', 1)[1]}") from None
+                raise
         return scenario
     except ScenarioError as e:
         raise BadInput(str(e)) from None
@@ -65,6 +119,10 @@ def cmd_feasibility(args) -> int:
 
     from catchthrow.planning.release import min_speed_release
 
+    if not 1 <= args.starts <= 1000:
+        raise BadInput(f"--starts: {args.starts} is out of range (allowed: 1 to 1000)")
+    if args.json:
+        _output_path("--json", args.json, directory=False)
     scenario = _scenario(args)
     target = scenario.target_position_m()
     base = scenario.base_position_m()
@@ -97,9 +155,9 @@ def cmd_trial(args) -> int:
     scenario = _scenario(
         args, throw={"planner": args.planner, "order": args.order, "sequential_rest_s": args.rest_s}
     )
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise BadInput(f"--out: {out} exists and is not a directory")
+    out = _output_path("--out", args.out, directory=True)
+    if args.graphviz:
+        _output_path("--graphviz", args.graphviz, directory=False)
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import Meshcat, MeshcatParams
@@ -136,29 +194,55 @@ def cmd_experiment(args) -> int:
         raise BadInput(f"--trials: {args.trials} is out of range (allowed: 1 to 100000)")
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
+    if args.seed + args.trials - 1 >= 2**31:
+        raise BadInput(
+            f"--seed: {args.seed} with --trials {args.trials} runs seeds past 2**31-1 "
+            f"(allowed: seed + trials - 1 ≤ {2**31 - 1})"
+        )
+    out = _output_path("--out", args.out, directory=True)
+    workers = args.workers or os.cpu_count() or 1
+    per_trial_s = ROUGH_TRIAL_WALL_S[scenario.perception.mode] * (2.0 if scenario.simulation.fidelity == "dynamic" else 1.0)
+    estimate_h = args.trials * per_trial_s / min(workers, os.cpu_count() or 1) / 3600
+    if estimate_h > 1.0:
+        print(f"catchthrow experiment: {args.trials} trials will take about {estimate_h:.0f} h on {workers} workers "
+              f"(~{per_trial_s:.0f} s per trial); Ctrl-C stops, the same command resumes", file=sys.stderr)
     try:
-        run_experiment(
-            scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=Path(args.out),
+        summary = run_experiment(
+            scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=out,
             force=args.force,
         )
     except ExperimentError as e:
         raise BadInput(str(e).splitlines()[0]) from None
-    except KeyboardInterrupt:
-        print("interrupted: finished trials are saved; re-run the same command to resume", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        saved = getattr(e, "summary", None)
+        print(f"interrupted: {saved if saved is not None else 'finished trials are saved'}; "
+              "re-run the same command to resume", file=sys.stderr)
         return 130
+    print(summary)
     return 0
 
 
 def cmd_report(args) -> int:
+    import logging
+
     from catchthrow.reporting.report import write_report
     from catchthrow.runner.rundir import RunDir, RunDirError
 
     run = Path(args.run_dir)
-    if not RunDir(run).has_records():
-        raise BadInput(f"run_dir: {run} has no trials.jsonl")
-    for other in args.vs or []:
-        if not RunDir(other).has_records():
-            raise BadInput(f"--vs: {other} has no trials.jsonl")
+    dirs = [("run_dir", run)] + [("--vs", Path(v)) for v in args.vs or []]
+    seen = {}
+    try:
+        for flag, d in dirs:
+            if not RunDir(d).has_records():
+                raise BadInput(f"{flag}: {d} has no trials.jsonl (allowed: a run directory of `catchthrow experiment`)")
+            if d.resolve() in seen:
+                raise BadInput(f"{flag}: {d} is the same run as {seen[d.resolve()]} (allowed: another run to compare)")
+            seen[d.resolve()] = d
+            RunDir(d).checked_records(what=flag)
+    except RunDirError as e:
+        raise BadInput(str(e).splitlines()[0]) from None
+    # The replay's Meshcat server announces itself at INFO; a report is not interactive.
+    logging.getLogger("drake").setLevel(logging.WARNING)
     try:
         path = write_report(run, vs=[Path(v) for v in args.vs] if args.vs else None)
     except RunDirError as e:
@@ -168,7 +252,7 @@ def cmd_report(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="catchthrow", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = OneLineParser(prog="catchthrow", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("feasibility", help="can any release state reach the scenario's target?")

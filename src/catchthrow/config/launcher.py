@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from catchthrow import seeds
 from catchthrow.config.schema import Scenario
 
 
@@ -29,7 +30,7 @@ class Launch:
 
 def launch_rng(scenario: Scenario, seed: int) -> np.random.Generator:
     """The launcher's generator: from the scenario seed and the trial seed only."""
-    return np.random.default_rng([scenario.random_seed, seed, 0])
+    return seeds.rng("launcher", scenario.random_seed, seed)
 
 
 def draw_launch(scenario: Scenario, seed: int) -> Launch:

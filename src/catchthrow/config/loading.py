@@ -8,6 +8,7 @@ written next to results and reloaded exactly (`dump_scenario` /
 
 import copy
 import dataclasses as dc
+import re
 import typing
 from importlib import resources
 from pathlib import Path
@@ -22,12 +23,65 @@ from catchthrow.config.validation import validate
 SCENARIOS_FILE = "scenarios.yaml"
 
 
+class _StrictLoader(yaml.SafeLoader):
+    """YAML as a user means it: a key given twice in one mapping is an error
+    (PyYAML keeps the last silently), and `1e0` or `1.0e400` are numbers
+    (YAML 1.1 reads a float without a dot, or with an exponent but no
+    sign, as a string)."""
+
+
+def _mapping_without_duplicates(loader: _StrictLoader, node, deep=False):
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None,
+                f"key {key!r} appears twice in one mapping (lines {seen[key] + 1} and {key_node.start_mark.line + 1})",
+                key_node.start_mark,
+            )
+        seen[key] = key_node.start_mark.line
+    return loader.construct_mapping(node, deep=deep)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def _yaml(text: str, where: str):
+    """Parse YAML strictly; one line naming `where` and the line on error."""
+    try:
+        return yaml.load(text, Loader=_StrictLoader)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        line = f" line {mark.line + 1}:" if mark is not None else ""
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise ScenarioError(f"{where}:{line} not valid YAML ({problem})") from None
+
+
+def _read_text(path: Path) -> str:
+    if path.is_dir():
+        raise ScenarioError(f"--scenario_file: {path} is a directory, not a YAML file")
+    if not path.is_file():
+        raise ScenarioError(f"--scenario_file: {path} does not exist")
+    try:
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"--scenario_file: {path} is not UTF-8 text (byte {e.object[e.start]:#04x} at offset {e.start})") from None
+    except OSError as e:
+        raise ScenarioError(f"--scenario_file: {path} cannot be read ({e.strerror})") from None
+
+
 def _shipped_scenarios_text() -> str:
     return resources.files("catchthrow.config").joinpath(SCENARIOS_FILE).read_text()
 
 
 def shipped_scenario_names() -> list[str]:
-    return list(yaml.safe_load(_shipped_scenarios_text()).keys())
+    return list(_yaml(_shipped_scenarios_text(), "shipped scenarios").keys())
 
 
 # ---------------------------------------------------------------------------
@@ -69,15 +123,17 @@ def _is_instance(value, tp) -> bool:
     return isinstance(value, tp)
 
 
-def _apply(scenario: Scenario, text: str, where: str) -> Scenario:
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        first = str(e).splitlines()[0]
-        raise ScenarioError(f"{where}: not valid YAML ({first})") from None
+def _apply(scenario: Scenario, data, where: str) -> Scenario:
+    """`data` (parsed YAML) layered on `scenario`; errors name `where`."""
     if data is None:
         return scenario
-    _check_tree(Scenario, data, "")
+    if not isinstance(data, dict):
+        kind = type(data).__name__.replace("str", "string").replace("dict", "mapping")
+        raise ScenarioError(f"{where}: expected a mapping of sections (ball, launcher, ...), got a {kind}")
+    try:
+        _check_tree(Scenario, data, "")
+    except ScenarioError as e:
+        raise ScenarioError(f"{where}: {e}") from None
     return yaml_load_typed(schema=Scenario, data=yaml.safe_dump(data), defaults=scenario)
 
 
@@ -95,31 +151,41 @@ def load_scenario(
     """
     if scenario_file is not None:
         path = Path(scenario_file)
-        if not path.is_file():
-            raise ScenarioError(f"--scenario_file: {path} does not exist")
-        file_text = path.read_text()
+        file_text, file_where = _read_text(path), str(path)
     else:
-        file_text = _shipped_scenarios_text()
-    try:
-        named = yaml.safe_load(file_text) or {}
-    except yaml.YAMLError as e:
-        raise ScenarioError(f"--scenario_file: not valid YAML ({str(e).splitlines()[0]})") from None
+        file_text, file_where = _shipped_scenarios_text(), "shipped scenarios"
+    named = _yaml(file_text, file_where) or {}
     if not isinstance(named, dict):
-        raise ScenarioError("--scenario_file: expected a mapping of scenario names")
+        raise ScenarioError(f"{file_where}: expected a mapping of scenario names to scenarios")
     scenario = Scenario()
-    name = scenario_name or ("default" if scenario_file is None else None)
-    if name is not None:
-        if name not in named:
+    name = scenario_name
+    if name is None:
+        if scenario_file is None:
+            name = "default"
+        elif len(named) == 1:
+            (name,) = named
+        else:
             raise ScenarioError(
-                f"--scenario_name: {name!r} is not a scenario (choose from: {', '.join(named)})"
+                f"--scenario_name: required with --scenario_file {file_where}, which holds {len(named)} scenarios "
+                f"(choose from: {', '.join(map(str, named)) or 'none'})"
             )
-        body = named[name] or {}
-        body = dict(body)
-        body.setdefault("name", name)
-        scenario = _apply(scenario, yaml.safe_dump(body), f"scenario {name!r}")
+    if name not in named:
+        raise ScenarioError(f"--scenario_name: {name!r} is not a scenario (choose from: {', '.join(map(str, named))})")
+    where = f"{file_where}: scenario {name!r}"
+    body = named[name]
+    if body is not None and not isinstance(body, dict):
+        scenario = _apply(scenario, body, where)  # raises: not a mapping
+    body = dict(body or {})
+    body.setdefault("name", name)
+    scenario = _apply(scenario, body, where)
     if scenario_text:
-        scenario = _apply(scenario, scenario_text, "--scenario_text")
-    validate(scenario, check_reach=validate_reach)
+        scenario = _apply(scenario, _yaml(scenario_text, "--scenario_text"), "--scenario_text")
+    try:
+        validate(scenario, check_reach=validate_reach)
+    except ScenarioError as e:
+        if scenario_file is None:
+            raise
+        raise ScenarioError(f"{where}{' with --scenario_text' if scenario_text else ''}: {e}") from None
     return scenario
 
 
@@ -129,7 +195,7 @@ def dump_scenario(scenario: Scenario) -> str:
 
 def scenario_from_yaml(text: str) -> Scenario:
     """Reload a resolved scenario as written next to results."""
-    return _apply(Scenario(), text, "scenario")
+    return _apply(Scenario(), _yaml(text, "scenario"), "scenario")
 
 
 def with_overrides(scenario: Scenario, **section_fields) -> Scenario:

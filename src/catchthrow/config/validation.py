@@ -73,25 +73,48 @@ def max_throw_range_m(release_height_above_target_m: float) -> float:
     return _MAX_RELEASE_REACH_M + v / g * math.sqrt(v * v + 2 * g * h)
 
 
+def _value(s: Scenario, key: str):
+    obj = s
+    for part in key.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def _relation(ok: bool, s: Scenario, *blames: tuple[str, str]) -> None:
+    """A check between fields: when it fails, name the first of `blames`
+    ((key, allowed)) whose value differs from the default scenario's (the
+    one the user changed), else the first."""
+    if ok:
+        return
+    default = Scenario()
+    key, allowed = next(((k, a) for k, a in blames if _value(s, k) != _value(default, k)), blames[0])
+    _require(False, key, _value(s, key), allowed)
+
+
 def _cross_field_checks(s: Scenario, check_reach: bool) -> None:
     G = s.gripper
-    _require(
-        G.closed_width_m < G.open_width_m, "gripper.closed_width_m", G.closed_width_m,
-        f"0 ≤ w < open_width_m ({G.open_width_m})",
+    d = 2 * s.ball.radius_m
+    _relation(
+        G.closed_width_m < G.open_width_m, s,
+        ("gripper.open_width_m", f"wider than closed_width_m ({G.closed_width_m} m)"),
+        ("gripper.closed_width_m", f"0 ≤ w < open_width_m ({G.open_width_m} m)"),
     )
-    ball_diameter_m = 2 * s.ball.radius_m
-    _require(
-        ball_diameter_m < G.open_width_m, "ball.radius_m", s.ball.radius_m,
-        f"a ball that fits the open gripper: 2 r < open_width_m ({G.open_width_m} m)",
+    _relation(
+        d < G.open_width_m, s,
+        ("ball.radius_m", f"a ball that fits the open gripper: 2 r < open_width_m ({G.open_width_m} m)"),
+        ("gripper.open_width_m", f"wider than the ball ({d:.3f} m)"),
     )
-    _require(
-        G.closed_width_m < ball_diameter_m, "gripper.closed_width_m", G.closed_width_m,
-        f"narrower than the ball ({ball_diameter_m:.3f} m), so that the closed fingers hold it",
+    _relation(
+        G.closed_width_m < d, s,
+        ("gripper.closed_width_m", f"narrower than the ball ({d:.3f} m), so that the closed fingers hold it"),
+        ("ball.radius_m", f"a ball the closed fingers hold: 2 r > closed_width_m ({G.closed_width_m} m)"),
     )
     if s.simulation.fidelity == "dynamic":
-        _require(
-            ball_diameter_m < G.preclose_width_m <= G.open_width_m, "gripper.preclose_width_m", G.preclose_width_m,
-            f"between the ball's diameter ({ball_diameter_m:.3f} m) and open_width_m ({G.open_width_m} m)",
+        _relation(
+            d < G.preclose_width_m <= G.open_width_m, s,
+            ("gripper.preclose_width_m", f"between the ball's diameter ({d:.3f} m) and open_width_m ({G.open_width_m} m)"),
+            ("ball.radius_m", f"a ball narrower than preclose_width_m ({G.preclose_width_m} m)"),
+            ("gripper.open_width_m", f"at least preclose_width_m ({G.preclose_width_m} m)"),
         )
         _require(
             s.simulation.plant_time_step_s <= s.simulation.time_step_s, "simulation.plant_time_step_s",

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from catchthrow import seeds
 from catchthrow.config import Scenario, dump_scenario
 from catchthrow.config.launcher import draw_launch, nominal_launch
 from catchthrow.files import atomic_write
@@ -51,7 +52,7 @@ class ThrowDesign:
 
 # The modules whose code decides the design: any edit to them invalidates the cache.
 _DESIGN_MODULES = (
-    "catchthrow.physics", "catchthrow.config.launcher", "catchthrow.config.schema",  # schema: the derived geometry
+    "catchthrow.physics", "catchthrow.seeds", "catchthrow.config.launcher", "catchthrow.config.schema",  # schema: geometry
     "catchthrow.robot.ik", "catchthrow.robot.kinematics", "catchthrow.robot.limits",
     "catchthrow.planning.ballistics", "catchthrow.planning.catch", "catchthrow.planning.design",
     "catchthrow.planning.hermite", "catchthrow.planning.prediction", "catchthrow.planning.release",
@@ -152,7 +153,7 @@ def _prediction_from_launch(launch) -> BallPrediction:
 def _design_catch_states(scenario, q_ready, launches, throw_speed_ratio) -> list:
     """The catch states the grasp selector would plan for these launches."""
     base = scenario.base_position_m()
-    rng = np.random.default_rng([scenario.catch.selector_seed, 0])
+    rng = seeds.rng("design_selector", scenario.catch.selector_seed, 0)
     states = []
     for launch in launches:
         plan = catch_planner.plan_catch_for(

@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import minimize
 
+from catchthrow import seeds
 from catchthrow.planning import ballistics
 from catchthrow.planning.hermite import CubicHermiteTrajectory
 from catchthrow.robot import kinematics
@@ -127,7 +128,7 @@ def min_speed_release(
     random configurations. Returns (best or None, all converged solutions).
     """
     base_m, target_m = np.asarray(base_m, float), np.asarray(target_m, float)
-    rng = np.random.default_rng(seed)
+    rng = seeds.rng("release_starts", seed, 0)
     bounds = _position_bounds() + [(-1.5, 1.5)] * 7 + [(0.0, 1.5)]
     angles = np.deg2rad(np.linspace(-10, 70, 17))
     solutions = []
@@ -406,7 +407,7 @@ def plan_fixed_release(
     its own.
     """
     base_m, target_m = np.asarray(base_m, float), np.asarray(target_m, float)
-    rng = np.random.default_rng(seed)
+    rng = seeds.rng("release_starts", seed, 0)
     tail = final_offset_s - release_offset_s
     lim_q = POSITION_LIMIT_RAD - POSITION_MARGIN_RAD
     problem = ReleaseProblem(

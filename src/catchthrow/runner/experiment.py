@@ -89,6 +89,7 @@ class ExperimentSummary:
     failures: dict[str, int]
     wall_time_s: float
     interrupted: bool = False
+    torn_line_repaired: bool = False  # a torn last line (an interrupted write) was cut away before resuming
 
     @property
     def complete(self) -> bool:
@@ -97,9 +98,10 @@ class ExperimentSummary:
     def __str__(self) -> str:
         fail = ", ".join(f"{k} {v}" for k, v in sorted(self.failures.items())) or "none"
         state = "interrupted" if self.interrupted else ("complete" if self.complete else "incomplete")
+        torn = ", a torn last line repaired" if self.torn_line_repaired else ""
         return (
             f"{self.scenario}: {self.n_done}/{self.trials} trials ({state}; {self.n_new} run now, "
-            f"{self.n_resumed} resumed), success {self.n_success}, caught {self.n_caught}; "
+            f"{self.n_resumed} resumed{torn}), success {self.n_success}, caught {self.n_caught}; "
             f"failures: {fail}; {self.wall_time_s:.1f} s -> {self.out_dir / TRIALS_FILE}"
         )
 
@@ -330,6 +332,7 @@ def run_experiment(
         # The workers get the file's own text: they run exactly what it says.
         yaml_text = run.prepare_scenario(scenario)
         existing = {}
+        torn = not run.ends_on_whole_line()
         for rec in run.recover_records():
             existing.setdefault(rec["seed"], rec)
         resumed = {s: r for s, r in existing.items() if s in wanted}
@@ -383,6 +386,7 @@ def run_experiment(
         failures=dict(failures),
         wall_time_s=time.perf_counter() - t_start,
         interrupted=interrupted,
+        torn_line_repaired=torn,
     )
     if interrupted:
         raise ExperimentInterrupted(summary)

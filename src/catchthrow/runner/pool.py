@@ -24,6 +24,7 @@ import multiprocessing
 import multiprocessing.context
 import os
 import signal
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -47,8 +48,36 @@ class _NamingSpawnContext(multiprocessing.context.SpawnContext):
         return multiprocessing.context.SpawnProcess(*args, **kwargs)
 
 
+# How often a worker checks that the process that started it is still alive.
+PARENT_WATCH_PERIOD_S = 0.5
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _die_with_parent() -> None:
+    """End this worker when the experiment's process dies, even by SIGKILL
+    (which runs no cleanup in the parent): the kernel's parent-death signal
+    where there is one (Linux), and a thread that watches the parent's pid
+    everywhere (a worker whose parent died is re-parented)."""
+    parent = os.getppid()
+    with contextlib.suppress(Exception):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent:  # it died before the signal was armed
+        os._exit(1)
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(PARENT_WATCH_PERIOD_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="catchthrow-parent-watch", daemon=True).start()
+
+
 def _pool_worker_init(initializer: Callable, initargs: tuple) -> None:
-    """Runs first in every worker: ignore Ctrl-C, then the caller's initializer."""
+    """Runs first in every worker: die with the parent, ignore Ctrl-C, then the caller's initializer."""
+    _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     initializer(*initargs)
 

@@ -228,6 +228,48 @@ class RunDir(_ResultsDir):
         except CorruptJsonlError as e:
             raise RunDirError(str(e)) from None
 
+    def checked_records(self, *, what: str = "run_dir") -> list[dict]:
+        """The records, strictly: every line a whole trial record (sim.record's
+        fields and types) of the perception, fidelity, planner and order
+        `scenario.yaml` says; else RunDirError with one line naming the file,
+        the line and the field. A torn last line is refused too (the
+        experiment that resumes the run repairs it)."""
+        from catchthrow.sim.record import record_problem
+
+        path = self.trials_path
+        data = path.read_bytes()
+        if not data.strip():
+            raise RunDirError(f"{what}: {path} holds no records")
+        scen = self.scenario()
+        expected = {} if scen is None else {
+            "perception": scen.perception.mode, "mode": scen.simulation.fidelity,
+            "planner": scen.throw.planner, "order": scen.throw.order,
+        }
+        records = []
+        lines = data.split(b"\n")
+        for number, raw in enumerate(lines, start=1):
+            if not raw.strip():
+                continue
+            if number == len(lines):  # no newline after it
+                raise RunDirError(
+                    f"{what}: {path}:{number}: torn last line (an interrupted write); "
+                    "run the experiment again to resume, which repairs it"
+                )
+            try:
+                rec = json.loads(raw)
+            except (json.JSONDecodeError, UnicodeDecodeError):
+                raise RunDirError(f"{what}: {path}:{number}: not a JSON record") from None
+            problem = record_problem(rec)
+            if problem is None:
+                problem = next(
+                    (f"{k}: {rec[k]!r}, but {SCENARIO_FILE} says {v!r}" for k, v in expected.items() if rec[k] != v),
+                    None,
+                )
+            if problem is not None:
+                raise RunDirError(f"{what}: {path}:{number}: {problem}")
+            records.append(rec)
+        return records_by_seed(records)
+
     def load_records(self) -> list[dict]:
         """One record per seed (the first if repeated), sorted by seed: what a report counts."""
         return records_by_seed(self.read_records())

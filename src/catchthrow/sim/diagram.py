@@ -97,7 +97,7 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
                 ball_radius_m=scenario.ball.radius_m,
                 step_s=dt,
                 camera_position_m=P.camera_position_m,
-                seed=[scenario.random_seed, trial_seed, 1],
+                seed=(scenario.random_seed, trial_seed),
             ),
         )
         builder.Connect(camera.to_point_cloud.point_cloud_output_port(), predictor.GetInputPort("point_cloud"))
@@ -140,7 +140,7 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
                 base_m=scenario.base_position_m(),
                 noise_std_m=scenario.gripper.tactile_noise_std_m,
                 step_s=dt,
-                seed=[scenario.random_seed, trial_seed, 2],
+                seed=(scenario.random_seed, trial_seed),
             ),
         )
         builder.Connect(plant.get_contact_results_output_port(), tactile.GetInputPort("contact_results"))

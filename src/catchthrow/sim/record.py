@@ -556,3 +556,50 @@ def simulated_record(
         trace_path="trace.npz",
         wall_time_s=wall_time_s,
     )
+
+
+# --------------------------------------------------------------------------
+# Checking a record read back (what `catchthrow report` accepts).
+
+_NUMBER = (int, float)
+_RECORD_FIELDS = {
+    # key: (allowed types, may be None)
+    "seed": ((int,), False), "scenario": ((str,), False), "planner": ((str,), False), "order": ((str,), False),
+    "mode": ((str,), False), "perception": ((str,), False), "caught": ((bool,), False),
+    "success": ((bool,), False), "failure": ((dict,), True), "fsm": ((list,), False),
+    "target_m": ((list,), False), "landing_error_m": (_NUMBER, True), "cycle_time_s": (_NUMBER, True),
+    "t_c_s": (_NUMBER, True), "transition_latency_s": (_NUMBER, True), "gamma": (_NUMBER, True),
+    "release": ((dict,), True), "landing": ((dict,), True), "phases": ((list,), False),
+    "max_joint_speed_ratio": (_NUMBER, True),
+}
+
+
+def record_problem(record) -> str | None:
+    """Why a record read back is not a trial record ("field: what"), or None.
+    Every record (simulated or `sim_error`) has these fields and types."""
+    if not isinstance(record, dict):
+        return f"record: expected a JSON object, got {type(record).__name__}"
+    for key, (types, nullable) in _RECORD_FIELDS.items():
+        if key not in record:
+            return f"{key}: missing"
+        value = record[key]
+        if value is None and nullable:
+            continue
+        if isinstance(value, bool) and bool not in types:
+            ok = False
+        else:
+            ok = isinstance(value, types)
+        if not ok:
+            allowed = " or ".join(t.__name__ for t in types) + (" or null" if nullable else "")
+            return f"{key}: {value!r} is not a {allowed}"
+    if record["seed"] < 0:
+        return f"seed: {record['seed']} is out of range (allowed: ≥ 0)"
+    failure = record["failure"]
+    if failure is not None:
+        if failure.get("reason") not in {r.value for r in FailureReason}:
+            return f"failure.reason: {failure.get('reason')!r} is not a failure reason"
+    if record["success"] and failure is not None:
+        return "success: true with a failure recorded"
+    if record["success"] and not record["caught"]:
+        return "success: true for a ball not caught"
+    return None

@@ -26,6 +26,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.framework import LeafSystem
 
+from catchthrow import seeds
 from catchthrow.config import Perception
 from catchthrow.perception import ball_estimation as perception
 from catchthrow.planning.fsm import FsmState, Mode
@@ -107,7 +108,7 @@ class CameraBallTracker(LeafSystem):
             pts = xyz[:, mask].astype(float)
             sigma_d = self._cfg.depth_noise_std_m
             if sigma_d > 0:
-                rng = np.random.default_rng(self._seed + [s.frames_seen])
+                rng = seeds.rng("camera_noise", *self._seed, s.frames_seen)
                 rays = pts - self._eye[:, None]
                 rays /= np.linalg.norm(rays, axis=0)
                 pts = pts + rays * rng.normal(0.0, sigma_d, size=n)

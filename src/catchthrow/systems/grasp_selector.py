@@ -16,6 +16,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
+from catchthrow import seeds
 from catchthrow.config import Catch
 from catchthrow.planning.catch import CatchPlan, NoCatch, plan_catch_for
 
@@ -77,7 +78,7 @@ class GraspSelector(LeafSystem):
             q_now, qd_now = plan.trajectory.position(t), plan.trajectory.velocity(t)
         else:
             q_now, qd_now = self._q_ready, np.zeros(7)
-        rng = np.random.default_rng([self._cfg.selector_seed, self._trial_seed, s.calls])
+        rng = seeds.rng("grasp_selector", self._cfg.selector_seed, self._trial_seed, s.calls)
         new = plan_catch_for(
             self._cfg,
             prediction,

@@ -27,6 +27,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from catchthrow import seeds
 from catchthrow.robot import kinematics
 
 
@@ -68,6 +69,6 @@ class FingerTactileSensor(LeafSystem):
         pads_G = [R.T @ (p - p_WG) for p in points]
         if self._noise_std_m > 0:
             step = int(round(context.get_time() / self._step_s))
-            rng = np.random.default_rng(self._seed + [step])
+            rng = seeds.rng("tactile_noise", *self._seed, step)
             pads_G = [p + rng.normal(0.0, self._noise_std_m, 3) for p in pads_G]
         output.set_value(0.5 * (pads_G[0] + pads_G[1]))
