@@ -569,3 +569,30 @@ def test_real_trials_sigkill_resume_and_worker_count_give_the_same_records(tmp_p
     assert data.endswith(b"\n")
     assert sorted(json.loads(line)["seed"] for line in data.decode().splitlines()) == list(range(300, 300 + n))
     assert _stripped(two) == _stripped(one)
+
+
+@pytest.mark.slow
+def test_ctrl_c_of_the_cli_says_one_line_and_no_traceback(tmp_path):
+    """Ctrl-C of `catchthrow experiment`: exit 130, one line saying what was
+    saved, no traceback (not even the pool thread's at shutdown), workers gone."""
+    exe = Path(sys.executable).with_name("catchthrow")
+    proc = subprocess.Popen(
+        [str(exe), "experiment", "--scenario_text", "perception: {mode: ground_truth}", "--trials", "40",
+         "--workers", "2", "--out", str(tmp_path / "run")],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+    )
+    try:
+        _wait_for_lines(tmp_path / "run" / "trials.jsonl", 2, proc, timeout_s=300)
+        os.kill(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        time.sleep(2.0)
+        survivors = _live_processes_in_group(proc.pid)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    text = err.decode()
+    assert proc.returncode == 130, text[-2000:]
+    assert "Traceback" not in text and "Exception ignored" not in text, text[-2000:]
+    assert [line for line in text.splitlines() if line.startswith("interrupted:")], text[-2000:]
+    assert survivors == []
+    assert (tmp_path / "run" / "trials.jsonl").read_bytes().endswith(b"\n")

@@ -217,7 +217,13 @@ def cmd_experiment(args) -> int:
         saved = getattr(e, "summary", None)
         print(f"interrupted: {saved if saved is not None else 'finished trials are saved'}; "
               "re-run the same command to resume", file=sys.stderr)
-        return 130
+        # Everything is saved (each record fsynced). Leave without the
+        # interpreter's shutdown, where the stopped pool's manager thread can
+        # print a second traceback ("Exception ignored in threading ... Bad
+        # file descriptor").
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
     print(summary)
     return 0
 
