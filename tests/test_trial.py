@@ -128,6 +128,8 @@ def test_same_seed_same_record(default_scenario, trial_ok):
     [
         (301, "camera", None),
         (304, "camera", None),
+        # Seen too late by the camera to reach any intercept in time.
+        (365, "camera", FailureReason.PERCEPTION_LATENCY),
         # Seen in time, caught, but its catch state is too far from q_r to throw from.
         (329, "ground_truth", FailureReason.CONFIG_MISMATCH),
         (329, "camera", FailureReason.CONFIG_MISMATCH),
