@@ -172,11 +172,9 @@ def load_scenario(
     if name not in named:
         raise ScenarioError(f"--scenario_name: {name!r} is not a scenario (choose from: {', '.join(map(str, named))})")
     where = f"{file_where}: scenario {name!r}"
-    body = named[name]
-    if body is not None and not isinstance(body, dict):
-        scenario = _apply(scenario, body, where)  # raises: not a mapping
-    body = dict(body or {})
-    body.setdefault("name", name)
+    body = {} if named[name] is None else named[name]
+    if isinstance(body, dict):  # anything else: _apply says it is not a mapping
+        body = {"name": name, **body}
     scenario = _apply(scenario, body, where)
     if scenario_text:
         scenario = _apply(scenario, _yaml(scenario_text, "--scenario_text"), "--scenario_text")

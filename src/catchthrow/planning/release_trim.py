@@ -49,10 +49,8 @@ DAMPING_MPS = 1e-3
 class TrimResult:
     throw: ThrowPlan | None  # the trimmed throw, or None when it was not applied
     delta_qd_radps: np.ndarray
-    velocity_change_mps: np.ndarray  # v′ − J q̇_r: what the held point's velocity needed
     reason: str  # "applied", or why not
     p_G_ball_m: np.ndarray | None = None  # the sensed hold point (gripper frame)
-    t_s: float | None = None  # when the trim was computed
 
 
 def release_velocity_for_held_point(
@@ -68,15 +66,15 @@ def release_velocity_for_held_point(
     return v_r + (p_r - p_held) / flight_s, p_held
 
 
-def joint_velocity_correction(q_r, qd_r, p_G_ball_m, v_required_mps) -> tuple[np.ndarray, np.ndarray]:
-    """(Δq̇, v′ − J q̇_r): the rated-speed-weighted least-norm joint velocity
-    change that gives the held point the required velocity at q_r."""
+def joint_velocity_correction(q_r, qd_r, p_G_ball_m, v_required_mps) -> np.ndarray:
+    """Δq̇: the rated-speed-weighted least-norm joint velocity change that
+    gives the held point the required velocity at q_r."""
     J = kinematics.translational_jacobian(q_r, p_G_ball_m)
     residual = np.asarray(v_required_mps, float) - J @ np.asarray(qd_r, float)
     W = np.diag(VELOCITY_LIMIT_RADPS)
     JW = J @ W
     delta = W @ JW.T @ np.linalg.solve(JW @ JW.T + DAMPING_MPS**2 * np.eye(3), residual)
-    return delta, residual
+    return delta
 
 
 def correction_trajectory(order_cls, t_trim_s: float, t_release_s: float, t_end_s: float, delta_qd) -> object:
@@ -98,18 +96,15 @@ def trim_release(
     qd_r = traj.velocity(throw.t_release_s)
     p_G_ball_m = np.asarray(p_G_ball_m, float).copy()
     v_required, _ = release_velocity_for_held_point(q_r, qd_r, p_G_ball_m, base_m, z_plane_m, throw.p_G_ball_m)
-    delta, residual = joint_velocity_correction(q_r, qd_r, p_G_ball_m, v_required)
+    delta = joint_velocity_correction(q_r, qd_r, p_G_ball_m, v_required)
     if not t_trim_s < throw.t_release_s < traj.end_time_s:
-        return TrimResult(None, delta, residual, "no time left before release", p_G_ball_m, t_trim_s)
+        return TrimResult(None, delta, "no time left before release", p_G_ball_m)
     order_cls = QuinticHermiteTrajectory if traj.coefficients.shape[1] == 6 else CubicHermiteTrajectory
     correction = correction_trajectory(order_cls, t_trim_s, throw.t_release_s, traj.end_time_s, delta)
     trimmed = add_trajectories(traj, correction)
     violations = trimmed.exact_limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
     if violations:
-        return TrimResult(
-            None, delta, residual, "the trimmed throw would leave the rated limits: " + violations[0].describe(),
-            p_G_ball_m, t_trim_s,
-        )
-    new = replace(
-        throw, trajectory=trimmed, qd_r_radps=qd_r + delta, p_G_ball_m=p_G_ball_m)
-    return TrimResult(new, delta, residual, "applied", new.p_G_ball_m, t_trim_s)
+        reason = "the trimmed throw would leave the rated limits: " + violations[0].describe()
+        return TrimResult(None, delta, reason, p_G_ball_m)
+    new = replace(throw, trajectory=trimmed, qd_r_radps=qd_r + delta, p_G_ball_m=p_G_ball_m)
+    return TrimResult(new, delta, "applied", p_G_ball_m)

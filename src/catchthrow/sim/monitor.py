@@ -42,6 +42,7 @@ from catchthrow.robot import kinematics
 from catchthrow.robot.limits import TORQUE_LIMIT_NM
 from catchthrow.sim import kinematic_ball
 from catchthrow.sim.trace import SAME_TIME_S, TRACE_FIELDS
+from catchthrow.systems.tactile_sensor import ball_contacts
 
 
 class EndReason(str, enum.Enum):
@@ -272,14 +273,14 @@ class SimulationMonitor:
     def _ball_robot_contact_force_n(self, ctx) -> float:
         """Largest contact force between the ball and any body of the robot now (0: no contact)."""
         results = self._plant.get_contact_results_output_port().Eval(ctx)
-        ball = self._ball_body_index
-        peak = 0.0
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            a, b = info.bodyA_index(), info.bodyB_index()
-            if (a == ball and int(b) in self._robot_body_indices) or (b == ball and int(a) in self._robot_body_indices):
-                peak = max(peak, float(np.linalg.norm(info.contact_force())))
-        return peak
+        return max(
+            (
+                float(np.linalg.norm(info.contact_force()))
+                for other, info in ball_contacts(results, self._ball_body_index)
+                if other in self._robot_body_indices
+            ),
+            default=0.0,
+        )
 
     def _audit_torque(self, root_context, t, dt, fsm: FsmState):
         """The inverse dynamics controller's demand before the torque limit: its peak per joint and how long

@@ -229,7 +229,7 @@ class MotionPlanner(LeafSystem):
         due_s = max(fsm.t_c_s + HOLD_SETTLE_S, throw.t_start_s) if checked is None else checked + RETRIM_PERIOD_S
         if t > throw.t_release_s - MIN_TRIM_LEAD_S:
             if fsm.release_trim is None:
-                return replace(fsm, release_trim=TrimResult(None, np.zeros(7), np.zeros(3), "no tactile reading before t_r"))
+                return replace(fsm, release_trim=TrimResult(None, np.zeros(7), "no tactile reading before t_r"))
             return fsm
         if t < due_s - 1e-9:
             return fsm

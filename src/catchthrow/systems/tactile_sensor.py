@@ -31,6 +31,18 @@ from catchthrow import seeds
 from catchthrow.robot import kinematics
 
 
+def ball_contacts(results: ContactResults, ball_body_index):
+    """(the other body's index, PointPairContactInfo) of each point contact the ball is in now."""
+    ball = int(ball_body_index)
+    for i in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(i)
+        a, b = int(info.bodyA_index()), int(info.bodyB_index())
+        if a == ball:
+            yield b, info
+        elif b == ball:
+            yield a, info
+
+
 class FingerTactileSensor(LeafSystem):
     def __init__(self, *, ball_body_index, finger_body_indices, base_m, noise_std_m: float, step_s: float, seed):
         super().__init__()
@@ -47,10 +59,7 @@ class FingerTactileSensor(LeafSystem):
     def pressed_points_W(self, results: ContactResults) -> list[np.ndarray | None]:
         """Each finger pad's force-weighted contact point with the ball (world frame), or None."""
         sums = {f: [np.zeros(3), 0.0] for f in self._fingers}
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            a, b = int(info.bodyA_index()), int(info.bodyB_index())
-            finger = b if a == self._ball else a if b == self._ball else None
+        for finger, info in ball_contacts(results, self._ball):
             if finger not in sums:
                 continue
             f = float(np.linalg.norm(info.contact_force()))
