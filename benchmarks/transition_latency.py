@@ -15,6 +15,7 @@ for its whole duration (the condition the paper's 5 ms budget must hold in).
 
 import argparse
 import dataclasses as dc
+import gc
 import os
 import subprocess
 import sys
@@ -90,6 +91,7 @@ def main():
             designs[planner, order] = (s, d)
     fixed_design = designs["uct", "cubic"][1]
     samples = _samples(fixed_design, args.samples, rng)
+    gc.freeze()  # as a trial worker does once its simulation stack is loaded
     busy = _busy(args.busy_workers, args.scenario_name, args.busy_nice) if args.busy_workers else None
     try:
         print(f"scenario {scenario.name}: {args.samples} samples of (q_c, q̇_c) around "

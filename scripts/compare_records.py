@@ -36,6 +36,15 @@ DEFAULT_SET = (
     ("sequential_ground_truth", "sequential", "ground_truth", 300, 5),
     ("sequential_camera", "sequential", "camera", 300, 5),
 )
+# `--set level3`: the release chosen at t_c, every segment order (ground
+# truth), and the library with the camera. `uct_online` stops at a time budget
+# when its search has not finished: its records match only where it finished.
+LEVEL3_SET = tuple(
+    (f"{planner}_{order}_ground_truth", planner, "ground_truth", 300, 10, order)
+    for planner in ("uct_library", "uct_online")
+    for order in ("cubic", "quintic", "ruckig")
+) + (("uct_library_cubic_camera", "uct_library", "camera", 300, 10, "cubic"),)
+SETS = {"default": tuple(row + ("cubic",) for row in DEFAULT_SET), "level3": LEVEL3_SET}
 
 
 def _catchthrow() -> str:
@@ -43,12 +52,12 @@ def _catchthrow() -> str:
     return str(exe) if exe.exists() else "catchthrow"
 
 
-def record(out: Path, scenario_name: str, workers: int | None) -> int:
+def record(out: Path, scenario_name: str, workers: int | None, set_name: str = "default") -> int:
     out.mkdir(parents=True, exist_ok=True)
-    for name, planner, perception, seed, trials in DEFAULT_SET:
+    for name, planner, perception, seed, trials, order in SETS[set_name]:
         cmd = [
             _catchthrow(), "experiment", "--scenario_name", scenario_name, "--planner", planner,
-            "--scenario_text", f"perception: {{mode: {perception}}}",
+            "--scenario_text", f"{{perception: {{mode: {perception}}}, throw: {{order: {order}}}}}",
             "--trials", str(trials), "--seed", str(seed), "--out", str(out / name),
         ]
         if workers is not None:
@@ -133,6 +142,7 @@ def main() -> int:
     r.add_argument("--out", required=True, type=Path)
     r.add_argument("--scenario_name", default="default")
     r.add_argument("--workers", type=int, default=None)
+    r.add_argument("--set", dest="set_name", choices=sorted(SETS), default="default")
     c = sub.add_parser("compare", help="compare two recorded sets")
     c.add_argument("before", type=Path)
     c.add_argument("after", type=Path)
@@ -143,7 +153,7 @@ def main() -> int:
     )
     args = p.parse_args()
     if args.command == "record":
-        return record(args.out, args.scenario_name, args.workers)
+        return record(args.out, args.scenario_name, args.workers, args.set_name)
     return compare(args.before, args.after, args.rel_tol, tuple(args.ignore))
 
 

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from catchthrow.planning import online_release, ruckig_segment
-from catchthrow.planning.hermite import CubicHermiteTrajectory
+from catchthrow.planning.hermite import CubicHermiteTrajectory, QuinticHermiteTrajectory
 from catchthrow.planning.release import release_state
 from catchthrow.planning.release_library import build_library
 from catchthrow.planning.throw import ThrowPlan, plan_level3_throw
@@ -65,6 +65,17 @@ def test_ruckig_conversion_matches_ruckig_everywhere(design):
         np.testing.assert_allclose(ours.acceleration(t), a, atol=1e-7)
 
 
+def test_ruckig_conversion_refuses_a_missing_breakpoint(design, monkeypatch):
+    """The conversion's own check fails when a jerk change falls inside a piece."""
+    fixed = design.fixed_release
+    q_c, qd_c = design.catch_states[0]
+    raw = ruckig_segment.to_release(q_c, qd_c, np.zeros(7), fixed.release.q_r_rad, fixed.release.qd_r_radps)
+    every = ruckig_segment._breakpoints(raw)
+    monkeypatch.setattr(ruckig_segment, "_breakpoints", lambda traj: np.delete(every, len(every) // 2))
+    with pytest.raises(RuntimeError, match="conversion failed"):
+        ruckig_segment.chain(0.0, [raw])
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_exact_limit_check_finds_what_dense_sampling_finds(seed):
@@ -75,6 +86,8 @@ def test_exact_limit_check_finds_what_dense_sampling_finds(seed):
     dense_p = np.abs(traj.position(t)).max(axis=0) > lim_p + 1e-6
     dense_v = np.abs(traj.velocity(t)).max(axis=0) > lim_v + 1e-6
     exact = traj.exact_limit_violations(lim_p, lim_v)
+    # The quick yes/no answers as the full report does.
+    assert traj._within_exactly(lim_p, lim_v, 1e-9) == (not exact)
     for kind, dense in (("position", dense_p), ("velocity", dense_v)):
         found = {v.joint for v in exact if v.kind == kind}
         assert set(np.nonzero(dense)[0]) <= found
@@ -188,3 +201,14 @@ def test_uct_online_trial_lands_on_the_target(scenario):
     assert rec["transition_latency_s"] < 0.05
     landing = landing_from_release(rec, sc.landing_aim_m()[2])
     assert np.hypot(*(landing[:2] - np.asarray(rec["landing"]["point_m"])[:2])) < 1e-6
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_quintic_quick_check_answers_as_the_sampled_report(seed):
+    rng = np.random.default_rng(seed)
+    traj = QuinticHermiteTrajectory([0.0, 0.3, 0.5], rng.normal(size=(3, 7)), 2 * rng.normal(size=(3, 7)))
+    lim_p, lim_v = np.abs(rng.normal(size=7)) + 0.5, 3 * np.abs(rng.normal(size=7)) + 0.5
+    report = traj.limit_violations(lim_p, lim_v)
+    assert traj._within_sampled(lim_p, lim_v, 1e-9) == (not report)
+    assert traj.exact_limit_violations(lim_p, lim_v) == report

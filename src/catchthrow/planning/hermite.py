@@ -194,29 +194,39 @@ class _PiecewisePolynomial:
         return violations
 
     def exact_limit_violations(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9):
-        """`limit_violations` for position and velocity, exact for piecewise
-        cubics (the cubic Hermite, Ruckig's segments): each piece's extremes
-        are at its ends or where its derivative vanishes (a quadratic's roots
-        for the position, the vertex for the velocity). Other orders are sampled."""
+        """`limit_violations` for position and velocity, exact: each piece's
+        extremes are at its ends or where its derivative vanishes. Piecewise
+        cubics (the cubic Hermite, Ruckig's segments) in closed form (a
+        quadratic's roots for the position, the vertex for the velocity);
+        other orders (the quintic) are sampled as `limit_violations` samples them."""
         c = self.coefficients
         if c.shape[1] != 4:
+            if self._within_sampled(position_limit_rad, velocity_limit_radps, tolerance):
+                return []  # the common case: the same samples, fewer operations
             return self.limit_violations(position_limit_rad, velocity_limit_radps, tolerance=tolerance)
         if self._within_exactly(position_limit_rad, velocity_limit_radps, tolerance):
             return []  # the common case, answered without building any report
         T = np.diff(self.times_s)[:, None]  # (K, 1)
-        c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]  # (K, J)
         r1, r2, vertex = _cubic_critical_taus(c)
-        candidates = {
-            "position": (np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), r1, r2]), 0, position_limit_rad),
-            "velocity": (np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), vertex]), 1, velocity_limit_radps),
-        }
-        violations = []
-        for kind, (tau, derivative, limit) in candidates.items():
+        candidates = {}
+        for kind, tau, limit in (
+            ("position", np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), r1, r2]), position_limit_rad),
+            ("velocity", np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), vertex]), velocity_limit_radps),
+        ):
             tau = np.clip(np.nan_to_num(tau), 0.0, T[None, :, :])  # (n, K, J)
-            if derivative == 0:
+            c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]  # (K, J)
+            if kind == "position":
                 values = c0 + c1 * tau + c2 * tau**2 + c3 * tau**3
             else:
                 values = c1 + 2 * c2 * tau + 3 * c3 * tau**2
+            candidates[kind] = (tau, values, limit)
+        return self._violations_at(candidates, tolerance)
+
+    def _violations_at(self, candidates: dict, tolerance: float) -> list[LimitViolation]:
+        """The worst excess per (kind, piece, joint) among candidate times:
+        kind → (tau (n, K, J), values (n, K, J), limit)."""
+        violations = []
+        for kind, (tau, values, limit) in candidates.items():
             limit = np.broadcast_to(np.asarray(limit, dtype=float), (self.num_joints,))
             excess = np.abs(values) - limit
             worst = excess.max(axis=0)  # (K, J)
@@ -230,30 +240,52 @@ class _PiecewisePolynomial:
                 )
         return violations
 
+    def _within_sampled(self, position_limit_rad, velocity_limit_radps, tolerance: float) -> bool:
+        """Whether position and velocity stay within the limits at the samples
+        of `limit_violations` (powers of τ against the coefficients: one
+        product per derivative)."""
+        c = self.coefficients  # (K, P, J)
+        P = c.shape[1]
+        T = np.diff(self.times_s)
+        tau = np.linspace(0.0, 1.0, self._SAMPLES_PER_SEGMENT)[None, :] * T[:, None]  # (K, n)
+        powers = tau[:, :, None] ** np.arange(P)  # (K, n, P)
+        position = powers @ c
+        velocity = powers[:, :, : P - 1] @ (c[:, 1:] * np.arange(1, P)[None, :, None])
+        return bool(
+            np.all(np.abs(position) <= np.asarray(position_limit_rad, float) + tolerance)
+            and np.all(np.abs(velocity) <= np.asarray(velocity_limit_radps, float) + tolerance)
+        )
+
     def _within_exactly(self, position_limit_rad, velocity_limit_radps, tolerance: float) -> bool:
-        """Whether a piecewise cubic stays within both limits (the same
-        extremes as `exact_limit_violations`, fewer operations)."""
+        """Whether a piecewise cubic stays within both limits: the values at
+        each piece's start, end, velocity roots and velocity vertex (the
+        extremes `exact_limit_violations` looks at, all in one evaluation)."""
         c = self.coefficients
-        T = np.diff(self.times_s)[:, None]
+        T = np.diff(self.times_s)[:, None]  # (K, 1)
         c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
-        end_p = c0 + T * (c1 + T * (c2 + T * c3))
-        end_v = c1 + T * (2 * c2 + 3 * T * c3)
-        lim_p, lim_v = np.asarray(position_limit_rad, float), np.asarray(velocity_limit_radps, float)
-        if np.any(np.abs(c0) > lim_p + tolerance) or np.any(np.abs(end_p) > lim_p + tolerance):
+        lim_p = np.asarray(position_limit_rad, float) + tolerance
+        lim_v = np.asarray(velocity_limit_radps, float) + tolerance
+        if np.any(np.abs(c0) > lim_p) or np.any(np.abs(c1) > lim_v):
             return False
-        if np.any(np.abs(c1) > lim_v + tolerance) or np.any(np.abs(end_v) > lim_v + tolerance):
+        # Velocity c1 + b τ + a τ² (b = 2 c2, a = 3 c3): its roots and vertex,
+        # without a division by a vanishing a or b.
+        a, b = 3 * c3, 2 * c2
+        quadratic, linear = np.abs(a) > 1e-12, np.abs(b) > 1e-12
+        half_over_a = 0.5 / np.where(quadratic, a, 1.0)
+        root = np.sqrt(np.maximum(b * b - 4 * a * c1, 0.0))
+        linear_root = np.where(linear, -c1 / np.where(linear, b, 1.0), 0.0)
+        tau = np.stack([
+            np.broadcast_to(T, c0.shape),
+            np.where(quadratic, (root - b) * half_over_a, linear_root),
+            np.where(quadratic, (-root - b) * half_over_a, 0.0),
+            np.where(quadratic, -b * half_over_a, 0.0),
+        ])
+        tau = np.minimum(np.maximum(tau, 0.0), T)  # (4, K, J)
+        position = c0 + tau * (c1 + tau * (c2 + tau * c3))
+        if np.any(np.abs(position) > lim_p):
             return False
-        r1, r2, vertex = _cubic_critical_taus(c)
-        vertex = np.clip(vertex, 0.0, T)
-        v_in = c1 + vertex * (2 * c2 + 3 * vertex * c3)
-        if np.any(np.abs(v_in) > lim_v + tolerance):
-            return False
-        for r in (r1, r2):
-            tau = np.clip(np.nan_to_num(r), 0.0, T)
-            p_in = c0 + tau * (c1 + tau * (c2 + tau * c3))
-            if np.any(np.abs(p_in) > lim_p + tolerance):
-                return False
-        return True
+        velocity = c1 + tau * (2 * c2 + 3 * tau * c3)
+        return not np.any(np.abs(velocity) > lim_v)
 
     def peak_speed_ratio(self, velocity_limit_radps) -> float:
         """max_t max_j |q̇_j(t)| / limit_j."""

@@ -21,11 +21,19 @@ state lands on the target by eq. (11), so the choice is about the throw.
 
 With `throw.order: ruckig` the release time is Ruckig's: the candidates
 (q_r, q̇_r) are the same, and the choice is the one with the shortest
-time-optimal segment that stays within the position limits.
+time-optimal segment that stays within the position limits (the null-space
+re-optimised q̇_r is tried for the `RUCKIG_REOPTIMISED` best).
+
+The search is bounded by its work (a fixed number of candidates, bisection
+rounds and null-space steps), so that its answer depends on the measured
+state only; the budget is a safety net for a loaded machine. The candidates'
+release times are bisected together, one evaluation per round
+(`throw_eval.pair_loads`).
 """
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -33,7 +41,7 @@ import numpy as np
 
 from catchthrow.planning import ruckig_segment
 from catchthrow.planning.release_library import ReleaseLibrary
-from catchthrow.planning.throw_eval import least_loaded_velocity, levels_load, throw_basis
+from catchthrow.planning.throw_eval import least_loaded_velocity, levels_load, pair_loads, stacked_bases, throw_basis
 from catchthrow.robot.limits import POSITION_LIMIT_RAD, THROW_SPEED_FRACTION
 
 LIBRARY_CANDIDATES = 8
@@ -42,9 +50,12 @@ ONLINE_CANDIDATES = 6
 OFFSET_STEP_S = 0.005
 MIN_RELEASE_OFFSET_S = 0.15
 MAX_RELEASE_OFFSET_S = 0.60
+# The null-space re-optimisation shortens the release time by at most this
+# many grid steps (20 ms): a bound on the search's work (about 0.4 ms each).
+NULL_SPACE_STEPS = 4
 # The online optimisation's time budget (the paper's latency budget is 5 ms;
 # the rest is the final exact check and building the trajectory).
-ONLINE_BUDGET_S = 0.0025
+ONLINE_BUDGET_S = 0.0035
 
 
 def warm_up(library: ReleaseLibrary, order: str) -> None:
@@ -99,24 +110,19 @@ def library_choice(library: ReleaseLibrary, order: str, q_c, qd_c, qdd_c) -> Rel
     the limits for its own catch state often needs a little longer from a
     neighbouring one); the nearest of those at that time. None when none
     passes up to MAX_RELEASE_OFFSET_S."""
-    entries = library.nearest(q_c, qd_c, LIBRARY_CANDIDATES)
+    index = library.nearest_indices(q_c, qd_c, LIBRARY_CANDIDATES)
     if order == "ruckig":
-        for entry in entries:
-            q_r, qd_r = entry.release()
+        for i in index:
+            q_r, qd_r = library.q_r_rad[i], library.qd_r_radps[i]
             duration = _ruckig_duration(q_c, qd_c, qdd_c, q_r, qd_r)
             if np.isfinite(duration):
                 return ReleaseChoice(q_r, qd_r, duration, 0.0, "library")
         return None
-    own = np.array([e.release_offset_s for e in entries])
-    Q_r = np.array([e.q_r_rad for e in entries])
-    QD_r = np.array([e.qd_r_radps for e in entries])
-    levels = sorted(set(own.tolist()))
-    step = levels[-1] + 0.05
-    while step <= MAX_RELEASE_OFFSET_S + 1e-9:
-        levels.append(_grid(step))
-        step += 0.05
+    own = library.release_offset_s[index]
+    Q_r, QD_r = library.q_r_rad[index], library.qd_r_radps[index]
+    levels = _levels(tuple(sorted(set(own.tolist()))))
     # Every (level, entry) at once; an entry counts from its own release time up.
-    loads, within = levels_load([throw_basis(order, o, library.tail_s) for o in levels], q_c, qd_c, Q_r, QD_r)
+    loads, within = levels_load(stacked_bases(order, levels, library.tail_s), q_c, qd_c, Q_r, QD_r)
     ok = within & (loads <= THROW_SPEED_FRACTION) & (own[None, :] <= np.array(levels)[:, None] + 1e-9)
     hits = np.argwhere(ok)  # row-major: the shortest level first, then the nearest entry
     if len(hits) == 0:
@@ -125,32 +131,85 @@ def library_choice(library: ReleaseLibrary, order: str, q_c, qd_c, qdd_c) -> Rel
     return ReleaseChoice(Q_r[k], QD_r[k], float(levels[level]), float(loads[level, k]), "library")
 
 
-def _shortest_offset(order, tail_s, q_c, qd_c, q_r, qd_r, start_s: float, deadline: float):
-    """(Δt_r, load): the shortest grid release time ≥ MIN at which this
-    release state's throw is within limits, by bisection below `start_s`
-    (or a search upwards when `start_s` itself is not); None if none."""
-    def ok(offset):
-        load = _hermite_load(order, offset, tail_s, q_c, qd_c, q_r, qd_r)
-        return load if load <= THROW_SPEED_FRACTION else None
+@functools.lru_cache(maxsize=256)
+def _levels(own: tuple[float, ...]) -> tuple[float, ...]:
+    """The release times `library_choice` tries: the candidates' own, then in
+    50 ms steps up to MAX_RELEASE_OFFSET_S."""
+    levels = list(own)
+    step = levels[-1] + 0.05
+    while step <= MAX_RELEASE_OFFSET_S + 1e-9:
+        levels.append(_grid(step))
+        step += 0.05
+    return tuple(levels)
 
-    hi = _grid(start_s)
-    load = ok(hi)
-    while load is None:  # upwards until within limits
-        hi = _grid(hi + 0.05)
-        if hi > MAX_RELEASE_OFFSET_S or time.perf_counter() > deadline:
-            return None
-        load = ok(hi)
-    best = (hi, load)
-    lo = MIN_RELEASE_OFFSET_S - OFFSET_STEP_S  # infeasible sentinel
-    while hi - lo > OFFSET_STEP_S + 1e-9 and time.perf_counter() < deadline:
-        mid = _grid((lo + hi) / 2)
-        if mid in (lo, hi):
+
+def _shortest_offsets(order, tail_s, q_c, qd_c, Q_r, QD_r, starts_s, deadline: float) -> list:
+    """For each release state (Q_r[e], Q̇_r[e]): (Δt_r, load), the shortest
+    grid release time ≥ MIN at which its throw is within limits, by bisection
+    below starts_s[e] (or a search upwards, in 50 ms steps, while that itself
+    is not); None if none (or the deadline passed before one was found). The
+    release states advance together: one evaluation per round."""
+    n = len(Q_r)
+    best: list = [None] * n
+    lo = [MIN_RELEASE_OFFSET_S - OFFSET_STEP_S] * n  # infeasible sentinel
+    hi = [_grid(s) for s in starts_s]
+    probes = {e: hi[e] for e in range(n)}  # e → the release time tried next
+    while probes and time.perf_counter() <= deadline:
+        loads = _probe(order, tail_s, q_c, qd_c, Q_r, QD_r, probes)
+        next_probes = {}
+        for (e, offset), load in zip(probes.items(), loads, strict=True):
+            if best[e] is None and load is None:  # still going up
+                if _grid(offset + 0.05) <= MAX_RELEASE_OFFSET_S:
+                    next_probes[e] = _grid(offset + 0.05)
+                continue
+            if load is None:
+                lo[e] = offset
+            else:
+                hi[e], best[e] = offset, (offset, load)
+            mid = _grid((lo[e] + hi[e]) / 2)
+            if hi[e] - lo[e] > OFFSET_STEP_S + 1e-9 and mid not in (lo[e], hi[e]):
+                next_probes[e] = mid
+        probes = next_probes
+    return best
+
+
+def _probe(order, tail_s, q_c, qd_c, Q_r, QD_r, probes: dict) -> list:
+    """The load of each probed release state at its release time (e → Δt_r),
+    or None where the throw is over the limits."""
+    index = list(probes)
+    stacked = np.stack([throw_basis(order, offset, tail_s).stacked for offset in probes.values()])
+    loads, within = pair_loads(stacked, q_c, qd_c, Q_r[index], QD_r[index])
+    ok = within & (loads <= THROW_SPEED_FRACTION)
+    return [load if good else None for load, good in zip(loads.tolist(), ok.tolist(), strict=True)]
+
+
+# With `ruckig`, the null-space re-optimisation is tried for this many of the
+# candidates, those whose own release velocity gives the shortest segments.
+RUCKIG_REOPTIMISED = 2
+
+
+def _online_ruckig_choice(library, q_c, qd_c, qdd_c, deadline: float, best):
+    """`uct_online` with the `ruckig` segment: the shortest time-optimal
+    segment to a candidate's release state, with its own q̇_r or, for the
+    RUCKIG_REOPTIMISED best of those, q̇_r re-optimised in the null space."""
+    timed = []
+    for i in library.nearest_indices(q_c, qd_c, ONLINE_CANDIDATES):
+        if time.perf_counter() > deadline:
             break
-        load = ok(mid)
-        if load is None:
-            lo = mid
-        else:
-            hi, best = mid, (mid, load)
+        q_r, qd_r = library.q_r_rad[i], library.qd_r_radps[i]
+        timed.append((_ruckig_duration(q_c, qd_c, qdd_c, q_r, qd_r), int(i), qd_r))
+    timed.sort(key=lambda x: x[0])  # stable: the nearest first among equals
+    tried = [(duration, i, qd_r) for duration, i, qd_r in timed if np.isfinite(duration)]
+    for _, i, qd_r in tried[:RUCKIG_REOPTIMISED]:
+        if time.perf_counter() > deadline:
+            break
+        q_r = library.q_r_rad[i]
+        basis = throw_basis("cubic", float(library.release_offset_s[i]), library.tail_s)
+        qd_new = least_loaded_velocity(basis, q_c, qd_c, q_r, qd_r, iterations=6)[0]
+        tried.append((_ruckig_duration(q_c, qd_c, qdd_c, q_r, qd_new), i, qd_new))
+    for duration, i, qd_r in tried:
+        if np.isfinite(duration) and (best is None or duration < best.release_offset_s):
+            best = ReleaseChoice(library.q_r_rad[i], qd_r, duration, 0.0, "online")
     return best
 
 
@@ -161,36 +220,28 @@ def online_choice(
     """`uct_online`: the release optimised for (q_c, q̇_c) within the budget."""
     deadline = time.perf_counter() + budget_s
     q_c, qd_c, qdd_c = (np.asarray(x, float) for x in (q_c, qd_c, qdd_c))
-    candidates = library.nearest(q_c, qd_c, ONLINE_CANDIDATES)
     best = fallback
     if order == "ruckig":
-        for entry in candidates:
-            if time.perf_counter() > deadline:
-                break
-            q_r, qd_r = entry.release()
-            basis = throw_basis("cubic", entry.release_offset_s, library.tail_s)
-            for qd in (qd_r, least_loaded_velocity(basis, q_c, qd_c, q_r, qd_r, iterations=6)[0]):
-                duration = _ruckig_duration(q_c, qd_c, qdd_c, q_r, qd)
-                if np.isfinite(duration) and (best is None or duration < best.release_offset_s):
-                    best = ReleaseChoice(q_r, qd, duration, 0.0, "online")
-        return best
+        return _online_ruckig_choice(library, q_c, qd_c, qdd_c, deadline, best)
     tail = library.tail_s
-    for entry in candidates:
-        if time.perf_counter() > deadline:
-            break
-        q_r, qd_r = entry.release()
-        found = _shortest_offset(order, tail, q_c, qd_c, q_r, qd_r, entry.release_offset_s, deadline)
+    index = library.nearest_indices(q_c, qd_c, ONLINE_CANDIDATES)
+    Q_r, QD_r = library.q_r_rad[index], library.qd_r_radps[index]
+    shortest = _shortest_offsets(order, tail, q_c, qd_c, Q_r, QD_r, library.release_offset_s[index], deadline)
+    for k, found in enumerate(shortest):
         if found is not None:
-            choice = ReleaseChoice(q_r, qd_r, found[0], found[1], "online")
+            choice = ReleaseChoice(Q_r[k], QD_r[k], found[0], found[1], "online")
             if best is None or choice.cost() < best.cost():
                 best = choice
-    # Shorter still, with the release velocity re-optimised in the null space.
-    while best is not None and time.perf_counter() < deadline:
+    # Shorter still, with the release velocity re-optimised in the null space
+    # (at most NULL_SPACE_STEPS steps of OFFSET_STEP_S).
+    for _ in range(NULL_SPACE_STEPS):
+        if best is None or time.perf_counter() > deadline:
+            break
         offset = _grid(best.release_offset_s - OFFSET_STEP_S)
         if offset < MIN_RELEASE_OFFSET_S:
             break
         basis = throw_basis(order, offset, tail)
-        qd_r, load = least_loaded_velocity(basis, q_c, qd_c, best.q_r_rad, best.qd_r_radps, iterations=8)
+        qd_r, load = least_loaded_velocity(basis, q_c, qd_c, best.q_r_rad, best.qd_r_radps, iterations=6)
         if load > THROW_SPEED_FRACTION or not basis.load(q_c, qd_c, best.q_r_rad, qd_r)[1]:
             break
         best = ReleaseChoice(best.q_r_rad, qd_r, offset, load, "online")

@@ -68,15 +68,22 @@ class ReleaseLibrary:
         self.entries = list(entries)
         self.tail_s = tail_s
         self._tree = cKDTree(np.array([catch_features(e.q_c_rad, e.qd_c_radps) for e in self.entries]))
+        # The entries as arrays, for the choices at t_c (no per-call conversion).
+        self.q_r_rad = np.array([e.q_r_rad for e in self.entries])
+        self.qd_r_radps = np.array([e.qd_r_radps for e in self.entries])
+        self.release_offset_s = np.array([e.release_offset_s for e in self.entries])
 
     def __len__(self) -> int:
         return len(self.entries)
 
     def nearest(self, q_c, qd_c, k: int) -> list[LibraryEntry]:
         """The k entries nearest to (q_c, q̇_c), nearest first."""
-        k = min(k, len(self.entries))
-        _, index = self._tree.query(catch_features(q_c, qd_c), k=k)
-        return [self.entries[i] for i in np.atleast_1d(index)]
+        return [self.entries[i] for i in self.nearest_indices(q_c, qd_c, k)]
+
+    def nearest_indices(self, q_c, qd_c, k: int) -> np.ndarray:
+        """Indices of the k entries nearest to (q_c, q̇_c), nearest first."""
+        _, index = self._tree.query(catch_features(q_c, qd_c), k=min(k, len(self.entries)))
+        return np.atleast_1d(index)
 
     def to_dict(self) -> dict:
         return {"tail_s": self.tail_s, "entries": [asdict(e) for e in self.entries]}

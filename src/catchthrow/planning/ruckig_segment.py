@@ -18,6 +18,8 @@ cubic pieces).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from ruckig import ControlInterface, DurationDiscretization, InputParameter, Result, Ruckig, RuckigError, Trajectory
 
@@ -99,9 +101,9 @@ def _breakpoints(traj: Trajectory) -> np.ndarray:
         start = 0.0
         for pre in (profile.brake, profile.accel):
             if pre.duration > 0:
-                points.extend(start + np.cumsum(pre.t))
+                _extend_cumulative(points, start, pre.t)
             start += pre.duration
-        points.extend(start + np.cumsum(profile.t))
+        _extend_cumulative(points, start, profile.t)
     t = np.unique(np.clip(points, 0.0, traj.duration))
     keep = np.concatenate([[True], np.diff(t) > _MIN_PIECE_S])
     t = t[keep]
@@ -109,41 +111,66 @@ def _breakpoints(traj: Trajectory) -> np.ndarray:
     return t
 
 
+def _extend_cumulative(points: list[float], start: float, durations) -> None:
+    """points += start + cumsum(durations) (plain floats: phases are few)."""
+    total = 0.0
+    for duration in durations:
+        total += duration
+        points.append(start + total)
+
+
+def _states(traj: Trajectory, times) -> np.ndarray:
+    """(n, 3, J): position, velocity and acceleration at each time."""
+    return np.array([traj.at_time(t) for t in times.tolist()])
+
+
 def _cubic_pieces(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """(breakpoints (K+1,), coefficients (K, 4, J)) of one Ruckig trajectory."""
     t = _breakpoints(traj)
-    states = [traj.at_time(float(ti)) for ti in t]
-    p = np.array([s[0] for s in states])
-    v = np.array([s[1] for s in states])
-    a = np.array([s[2] for s in states])
+    states = _states(traj, t)
+    p, v, a = states[:, 0], states[:, 1], states[:, 2]
     dt = np.diff(t)[:, None]
     jerk = (a[1:] - a[:-1]) / dt
     coefficients = np.stack([p[:-1], v[:-1], a[:-1] / 2, jerk / 6], axis=1)
-    # The conversion is exact if the breakpoints are right: check it.
-    mid = (t[:-1] + t[1:]) / 2
-    tau = (mid - t[:-1])[:, None]
-    c = coefficients
-    approx = c[:, 0] + c[:, 1] * tau + c[:, 2] * tau**2 + c[:, 3] * tau**3
-    exact = np.array([traj.at_time(float(m))[0] for m in mid])
-    if np.max(np.abs(approx - exact)) > _CONVERSION_TOLERANCE:
+    # The conversion is exact if the breakpoints are right: each piece must
+    # end where Ruckig says the trajectory is at its next breakpoint (a jerk
+    # change inside a piece would leave its end position and velocity off).
+    c, tau = coefficients, dt
+    end_p = c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3]))
+    end_v = c[:, 1] + tau * (2 * c[:, 2] + 3 * tau * c[:, 3])
+    if max(np.max(np.abs(end_p - p[1:])), np.max(np.abs(end_v - v[1:]))) > _CONVERSION_TOLERANCE:
         raise RuntimeError("Ruckig profile conversion failed: a joint's jerk is not constant between breakpoints")
     return t, coefficients
 
 
 def chain(t_start_s: float, trajectories: list[Trajectory]) -> RuckigTrajectory:
     """One piecewise cubic from Ruckig trajectories played back to back."""
+    return _chain_pieces(t_start_s, [(traj.duration, *_cubic_pieces(traj)) for traj in trajectories])
+
+
+def _chain_pieces(t_start_s: float, pieces) -> RuckigTrajectory:
+    """One piecewise cubic from (duration, breakpoints, coefficients) in sequence."""
     times, coefficients, offset = [np.array([t_start_s])], [], t_start_s
-    for traj in trajectories:
-        t, c = _cubic_pieces(traj)
+    for duration, t, c in pieces:
         times.append(offset + t[1:])
         coefficients.append(c)
-        offset += traj.duration
+        offset += duration
     return RuckigTrajectory(times_s=np.concatenate(times), coefficients=np.concatenate(coefficients))
+
+
+@functools.lru_cache(maxsize=512)
+def _rest_pieces(q_r: tuple[float, ...], qd_r: tuple[float, ...]):
+    """(duration, breakpoints, coefficients) of `to_rest`, converted once per
+    release state (the fixed release's and the library's recur every catch)."""
+    traj = to_rest(q_r, qd_r)
+    t, coefficients = _cubic_pieces(traj)
+    t.setflags(write=False)
+    coefficients.setflags(write=False)
+    return traj.duration, t, coefficients
 
 
 def ruckig_throw(t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r) -> tuple[RuckigTrajectory, float]:
     """(trajectory, t_r): catch state → release state → rest, time-optimal."""
     first = to_release(q_c, qd_c, qdd_c, q_r, qd_r)
-    second = to_rest(q_r, qd_r)
-    return chain(t_c_s, [first, second]), t_c_s + first.duration
-
+    rest = _rest_pieces(tuple(np.asarray(q_r, float).tolist()), tuple(np.asarray(qd_r, float).tolist()))
+    return _chain_pieces(t_c_s, [(first.duration, *_cubic_pieces(first)), rest]), t_c_s + first.duration

@@ -25,6 +25,8 @@ violates (paper Table 5):
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -266,7 +268,25 @@ LEVEL3_PLANNERS = ("uct_library", "uct_online")
 
 def plan_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c, qdd_c=None) -> ThrowPlan | ThrowRejected:
     """The scenario's planner, from the state measured at confirmation
-    (q̈_c: the reference acceleration there; only `ruckig` uses it)."""
+    (q̈_c: the reference acceleration there; only `ruckig` uses it). This is
+    the transition's work: the garbage collector waits until it is done."""
+    with collector_paused():
+        return _plan_throw(scenario, design, t_c_s, q_c, qd_c, qdd_c)
+
+
+@contextlib.contextmanager
+def collector_paused():
+    """No garbage collection inside the block (it runs after, as usual)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _plan_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c, qdd_c) -> ThrowPlan | ThrowRejected:
     if design.fixed_release is None:
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, "no release state lands the ball on the target", [])
     th = scenario.throw

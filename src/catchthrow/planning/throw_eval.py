@@ -23,7 +23,7 @@ in the trial record (`max_torque_ratio`).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -45,6 +45,13 @@ TAIL_SAMPLES = 5
 _BEFORE_S = 1e-9  # "just before t_r": evaluates the throw segment, not the tail
 
 
+# Each sample's |value| times these is its share of its limit: (3, 1, 7) for
+# position, velocity and acceleration (the last as its term of the load).
+_LIMIT_SCALE = np.stack(
+    [1.0 / POSITION_LIMIT_RAD, 1.0 / VELOCITY_LIMIT_RADPS, THROW_SPEED_FRACTION / THROW_ACCELERATION_LIMIT_RADPS2]
+)[:, None, :]
+
+
 @dataclass(frozen=True)
 class ThrowBasis:
     """Scalar basis functions (n_tau, 4) for position, velocity, acceleration."""
@@ -54,6 +61,8 @@ class ThrowBasis:
     position: np.ndarray
     velocity: np.ndarray
     acceleration: np.ndarray
+    # (3, n_tau, 4): the three above, stacked, for one product per evaluation.
+    stacked: np.ndarray = field(repr=False, default=None)
 
     def evaluate(self, q_c, qd_c, q_r, qd_r) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(positions, velocities, accelerations), each (n_tau, 7)."""
@@ -62,35 +71,72 @@ class ThrowBasis:
 
     def load(self, q_c, qd_c, q_r, qd_r) -> tuple[float, bool]:
         """(the throw's load, whether its positions stay within the rated limits)."""
-        p, v, a = self.evaluate(q_c, qd_c, q_r, qd_r)
-        load = max(
-            float(np.max(np.abs(v) / VELOCITY_LIMIT_RADPS)),
-            THROW_SPEED_FRACTION * float(np.max(np.abs(a) / THROW_ACCELERATION_LIMIT_RADPS2)),
-        )
-        return load, bool(np.all(np.abs(p) <= POSITION_LIMIT_RAD))
+        shares = np.abs(self.stacked @ np.array([q_c, qd_c, q_r, qd_r])) * _LIMIT_SCALE  # (3, n_tau, 7)
+        peak = shares.max(axis=(1, 2))
+        return float(max(peak[1], peak[2])), bool(peak[0] <= 1.0)
 
 
-def levels_load(bases: list[ThrowBasis], q_c, qd_c, q_r, qd_r) -> tuple[np.ndarray, np.ndarray]:
+def _shares_peak(stacked: np.ndarray, knots: np.ndarray) -> np.ndarray:
+    """Peak share of each limit, one product: stacked (..., 3, n_tau, 4)
+    with knots (..., 4, 7) (broadcast) → (..., 3) (position, velocity,
+    acceleration)."""
+    n_tau = stacked.shape[-2]
+    shares = np.abs(stacked.reshape(*stacked.shape[:-3], 3 * n_tau, 4) @ knots)  # (..., 3 n_tau, 7)
+    shares = shares.reshape(*shares.shape[:-2], 3, n_tau, 7) * _LIMIT_SCALE
+    return shares.max(axis=(-2, -1))
+
+
+def _knots(q_c, qd_c, q_r, qd_r) -> np.ndarray:
+    """(E, 4, 7) knot values: the shared catch state with E release states."""
+    q_r = np.atleast_2d(q_r)
+    knots = np.empty((len(q_r), 4, 7))
+    knots[:, 0], knots[:, 1], knots[:, 2], knots[:, 3] = q_c, qd_c, q_r, qd_r
+    return knots
+
+
+def levels_load(bases: list[ThrowBasis] | np.ndarray, q_c, qd_c, q_r, qd_r) -> tuple[np.ndarray, np.ndarray]:
     """`ThrowBasis.load` for L bases (release times) × E release states in
-    one evaluation: (loads (L, E), within the position limits (L, E))."""
-    B = {name: np.stack([getattr(b, name) for b in bases]) for name in ("position", "velocity", "acceleration")}
-    fixed = np.stack([q_c, qd_c])  # (2, 7)
-    q_r, qd_r = np.atleast_2d(q_r), np.atleast_2d(qd_r)
+    one evaluation: (loads (L, E), within the position limits (L, E)).
+    `bases` may be given stacked by derivative, (3, L, n_tau, 4) (`stacked_bases`)."""
+    by_derivative = bases if isinstance(bases, np.ndarray) else _by_derivative([b.stacked for b in bases])
+    q_r = np.atleast_2d(q_r)
+    E, (_, L, n_tau, _) = len(q_r), by_derivative.shape
+    knots = np.empty((4, E, 7))
+    knots[0], knots[1], knots[2], knots[3] = q_c, qd_c, q_r, qd_r
+    # Each derivative's limit shares folded into its knots: (3, 4, E·7).
+    scaled = (knots[None] * _LIMIT_SCALE[:, None]).reshape(3, 4, E * 7)
+    # Into a reused buffer: a fresh array this size is fresh pages each call.
+    shares = _workspace((3, L * n_tau, E * 7))
+    np.matmul(by_derivative.reshape(3, L * n_tau, 4), scaled, out=shares)
+    np.abs(shares, out=shares)
+    shares = shares.reshape(3, L, n_tau, E * 7)
+    # Over the samples first (a middle axis, vectorised along E·7), then the joints.
+    peak = shares.max(axis=2).reshape(3, L, E, 7).max(axis=3)  # (3, L, E)
+    return np.maximum(peak[1], peak[2]), peak[0] <= 1.0
 
-    def at(b):  # (L, n_tau, 4) → (L, E, n_tau, 7)
-        shared = b[:, :, :2] @ fixed  # (L, n_tau, 7)
-        return (
-            shared[:, None]
-            + b[:, None, :, 2:3] * q_r[None, :, None, :]
-            + b[:, None, :, 3:4] * qd_r[None, :, None, :]
-        )
 
-    p, v, a = at(B["position"]), at(B["velocity"]), at(B["acceleration"])
-    load = np.maximum(
-        np.max(np.abs(v) / VELOCITY_LIMIT_RADPS, axis=(2, 3)),
-        THROW_SPEED_FRACTION * np.max(np.abs(a) / THROW_ACCELERATION_LIMIT_RADPS2, axis=(2, 3)),
-    )
-    return load, np.all(np.abs(p) <= POSITION_LIMIT_RAD, axis=(2, 3))
+_WORKSPACES: dict[tuple[int, ...], np.ndarray] = {}
+
+
+def _workspace(shape: tuple[int, ...]) -> np.ndarray:
+    """A scratch array of this shape, reused across calls (one planner per
+    process evaluates at a time; the caller reduces it before returning)."""
+    buffer = _WORKSPACES.get(shape)
+    if buffer is None:
+        buffer = _WORKSPACES[shape] = np.empty(shape)
+    return buffer
+
+
+def _by_derivative(stacked: list[np.ndarray]) -> np.ndarray:
+    """(3, L, n_tau, 4), contiguous, from L bases' (3, n_tau, 4)."""
+    return np.ascontiguousarray(np.stack(stacked, axis=1))
+
+
+def pair_loads(stacked: np.ndarray, q_c, qd_c, q_r, qd_r) -> tuple[np.ndarray, np.ndarray]:
+    """Loads of E throws, the e-th with basis stacked[e] (E, 3, n_tau, 4) and
+    release state (q_r[e], q̇_r[e]): (loads (E,), within the position limits (E,))."""
+    peak = _shares_peak(stacked, _knots(q_c, qd_c, q_r, qd_r))  # (E, 3)
+    return np.maximum(peak[:, 1], peak[:, 2]), peak[:, 0] <= 1.0
 
 
 @functools.lru_cache(maxsize=4096)
@@ -112,21 +158,42 @@ def throw_basis(order: str, release_offset_s: float, tail_s: float) -> ThrowBasi
         traj = cls(times, [[qc], [qr], [qr + qdr * tail_s / 2]], [[qdc], [qdr], [0.0]])
         for d, fn in ((0, traj.position), (1, traj.velocity), (2, traj.acceleration)):
             columns[d].append(fn(tau)[:, 0])
+    position, velocity, acceleration = (np.stack(columns[d], axis=1) for d in (0, 1, 2))
     return ThrowBasis(
         release_offset_s=release_offset_s,
         tail_s=tail_s,
-        position=np.stack(columns[0], axis=1),
-        velocity=np.stack(columns[1], axis=1),
-        acceleration=np.stack(columns[2], axis=1),
+        position=position,
+        velocity=velocity,
+        acceleration=acceleration,
+        stacked=np.stack([position, velocity, acceleration]),
     )
+
+
+@functools.lru_cache(maxsize=1024)
+def stacked_bases(order: str, release_offsets_s: tuple[float, ...], tail_s: float) -> np.ndarray:
+    """(3, L, n_tau, 4): the bases of these release times, stacked by
+    derivative for `levels_load` (cached)."""
+    return _by_derivative([throw_basis(order, o, tail_s).stacked for o in release_offsets_s])
 
 
 def null_space(q_r) -> np.ndarray:
     """(7, 4) orthonormal basis of the joint velocities that leave the ball's
-    release velocity unchanged: J_v(q_r) N = 0 (eq. 10's redundancy)."""
-    J = kinematics.translational_jacobian(np.asarray(q_r, float))
+    release velocity unchanged: J_v(q_r) N = 0 (eq. 10's redundancy).
+    Cached per release configuration (the library's recur)."""
+    return _null_space(np.asarray(q_r, float).tobytes())
+
+
+@functools.lru_cache(maxsize=1024)
+def _null_space(q_r_bytes: bytes) -> np.ndarray:
+    J = kinematics.translational_jacobian(np.frombuffer(q_r_bytes))
     _, _, vt = np.linalg.svd(J)
-    return vt[3:].T
+    N = vt[3:].T
+    N.setflags(write=False)
+    return N
+
+
+# The backtracking fractions of a Newton step in `least_loaded_velocity`.
+_BACKTRACK = 0.5 ** np.arange(6)
 
 
 def least_loaded_velocity(basis: ThrowBasis, q_c, qd_c, q_r, qd_r, *, iterations: int = 12) -> tuple[np.ndarray, float]:
@@ -156,28 +223,26 @@ def least_loaded_velocity(basis: ThrowBasis, q_c, qd_c, q_r, qd_r, *, iterations
     keep = r0 >= r0.max() - 0.35
     r0, M = r0[keep], M[keep]
 
-    def true_load(z):
-        return float(np.max(r0 + M @ z))
-
     z = np.zeros(N.shape[1])
-    best_z, best = z, true_load(z)
+    r = r0.copy()  # r0 + M z
+    best_z, best = z, float(r.max())
+    damping = 1e-9 * np.eye(len(z))
     for k in range(iterations):
         sharpness = 30.0 * 2.0 ** (k / 2)
-        r = r0 + M @ z
         w = np.exp(sharpness * (r - r.max()))
         w /= w.sum()
         g = M.T @ w
-        Mw = M * w[:, None]
-        H = sharpness * (M.T @ Mw - np.outer(g, g)) + 1e-9 * np.eye(len(z))
+        H = sharpness * (M.T @ (M * w[:, None]) - g[:, None] * g[None, :]) + damping
         step = -np.linalg.solve(H, g)
-        for _ in range(6):  # backtrack on the true maximum
-            trial = z + step
-            value = true_load(trial)
-            if value < best:
-                break
-            step = step / 2
-        z = z + step
-        value = true_load(z)
+        # Backtrack on the true maximum: the step, then halved up to 5 times,
+        # all evaluated at once; the first that improves (else 1/64 of it).
+        d = M @ step
+        values = (r[None, :] + _BACKTRACK[:, None] * d[None, :]).max(axis=1)
+        improving = np.flatnonzero(values < best)
+        fraction = _BACKTRACK[improving[0]] if improving.size else _BACKTRACK[-1] / 2
+        z = z + fraction * step
+        r = r0 + M @ z
+        value = float(r.max())
         if value < best:
             best_z, best = z, value
     return qd_r + N @ best_z, best

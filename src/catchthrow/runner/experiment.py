@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses as dc
+import gc
 import json
 import os
 import signal
@@ -137,6 +138,10 @@ def _trial_fn() -> Callable:
         from catchthrow.sim.trial import run_trial
 
         fn = _WORKER["trial_fn"] = run_trial
+        # The simulation stack is loaded once per worker: moved out of the
+        # collector's generations, so that a collection (one may fall in a
+        # trial's transition window) scans only what trials allocate.
+        gc.freeze()
     return fn
 
 
