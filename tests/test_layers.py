@@ -1,7 +1,7 @@
 """The package's layers, read from its own imports: no module imports a higher layer.
 
 The order (README, Architecture): physics, files, seeds < config < robot < planning <
-perception < systems < sim < runner < reporting < cli. Pure layers (physics,
+perception < oracle < systems < sim < runner < reporting < cli. Pure layers (physics,
 config's schema, planning, perception) hold no Drake systems.
 """
 
@@ -13,7 +13,10 @@ import pytest
 import catchthrow
 
 PACKAGE_DIR = Path(catchthrow.__file__).parent
-LAYERS = ("physics", "files", "seeds", "config", "robot", "planning", "perception", "systems", "sim", "runner", "reporting", "cli")
+LAYERS = (
+    "physics", "files", "seeds", "config", "robot", "planning", "perception", "oracle", "systems", "sim", "runner",
+    "reporting", "cli",
+)
 # Pure math: may use numpy/scipy, not Drake's systems framework or plant.
 PURE_LAYERS = ("physics", "files", "seeds", "planning", "perception")
 
