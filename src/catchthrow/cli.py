@@ -228,6 +228,48 @@ def cmd_experiment(args) -> int:
     return 0
 
 
+# The coverage grid's flags: (field, unit, allowed range) — the launcher's own ranges.
+COVERAGE_AXES = {
+    "--muzzle_heights_m": ("muzzle_heights_m", "m", 0.2, 3.0),
+    "--speeds_mps": ("speeds_mps", "m/s", 0.5, 30.0),
+    "--elevations_deg": ("elevations_deg", "deg", -30.0, 80.0),
+    "--azimuths_deg": ("azimuths_deg", "deg", -45.0, 45.0),
+}
+
+
+def _grid_values(flag: str, text: str) -> tuple[float, ...]:
+    _, unit, lo, hi = COVERAGE_AXES[flag]
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise BadInput(f"{flag}: {text!r} is not a comma-separated list of numbers") from None
+    if not values or any(not lo <= v <= hi for v in values) or len(set(values)) != len(values):
+        raise BadInput(f"{flag}: {text!r} is out of range (allowed: distinct values from {lo:g} to {hi:g} {unit})")
+    return values
+
+
+def cmd_coverage(args) -> int:
+    from catchthrow.reporting.coverage import write_coverage_report
+    from catchthrow.runner.coverage import CoverageGrid, run_coverage
+    from catchthrow.runner.experiment import ExperimentError
+
+    scenario = _scenario(args, throw={"planner": args.planner})
+    given = {field: _grid_values(flag, getattr(args, field)) for flag, (field, *_) in COVERAGE_AXES.items()
+             if getattr(args, field) is not None}
+    grid = CoverageGrid(**given)
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
+    out = _output_path("--out", args.out, directory=True)
+    try:
+        summaries = run_coverage(scenario, grid, out, workers=args.workers)
+    except ExperimentError as e:
+        raise BadInput(str(e).splitlines()[0]) from None
+    for summary in summaries:
+        print(summary)
+    print(f"wrote {write_coverage_report(out, scenario.perception.mode)}")
+    return 0
+
+
 def cmd_report(args) -> int:
     import logging
 
@@ -292,6 +334,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--force", action="store_true", help="run even when no release state reaches the target")
     p.set_defaults(func=cmd_experiment)
+
+    p = sub.add_parser("coverage", help="the catch planner against the catchability oracle over a launcher grid")
+    _add_scenario_flags(p)
+    p.add_argument("--planner", choices=["uct", "uct_library", "uct_online", "sequential"], default=None)
+    for flag, (field, unit, lo, hi) in COVERAGE_AXES.items():
+        p.add_argument(flag, dest=field, default=None,
+                       help=f"comma-separated values, {lo:g} to {hi:g} {unit} (default: the issue's grid)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--out", required=True, help="output directory (one run directory per muzzle height)")
+    p.set_defaults(func=cmd_coverage)
 
     p = sub.add_parser("report", help="write report.md and figures for a run")
     p.add_argument("run_dir")

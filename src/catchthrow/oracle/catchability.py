@@ -16,8 +16,12 @@ exists, it asks, at every intercept time on the true flight path (every
    joint velocity of `robot.ik.min_norm_joint_velocity`) within rated speed.
 3. **In time**: the time-optimal, jerk-limited motion from the ready
    posture at rest, at the first usable prediction, to that state
-   (Ruckig, within rated speed and acceleration; its position extremes
-   within the rated limits) arrives before the ball does.
+   (Ruckig, within rated speed, its position extremes within the rated
+   limits) arrives before the ball does. The iiwa's data sheet bounds
+   position, speed and torque, not acceleration: the reach is held to the
+   acceleration and jerk bounds the throws are planned with
+   (`robot.limits.THROW_ACCELERATION_LIMIT_RADPS2`, whose torque the trials
+   audit), above what any catch motion of the planner uses.
 
 The answer is yes or no, with the intercept of the largest time margin
 (arrival slack) and, for a no, why: `no_intercept` (no configuration reaches
@@ -41,7 +45,12 @@ from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 from catchthrow.planning import ballistics
 from catchthrow.robot import kinematics, models
 from catchthrow.robot.ik import min_norm_joint_velocity
-from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.robot.limits import (
+    POSITION_LIMIT_RAD,
+    THROW_ACCELERATION_LIMIT_RADPS2,
+    THROW_JERK_LIMIT_RADPS3,
+    VELOCITY_LIMIT_RADPS,
+)
 
 # Intercept times examined along the path.
 TIME_STEP_S = 0.01
@@ -54,8 +63,6 @@ SHOULDER_HEIGHT_M = 0.36
 REACH_BOUND_M = 1.25
 # The position constraint's tolerance (far inside the catch's ε_c).
 POSITION_TOLERANCE_M = 1e-3
-# The jerk limit of the reach (rated acceleration reached in 50 ms).
-JERK_LIMIT_RADPS3 = ACCELERATION_LIMIT_RADPS2 / 0.05
 # A flight longer than this is not followed.
 HORIZON_S = 3.0
 
@@ -145,7 +152,7 @@ def _reach_model(base_height_m: float) -> _ReachModel:
 
 def reach_time_s(q_from, q_to, qd_to) -> float | None:
     """Time-optimal, jerk-limited motion from rest at q_from to (q_to, q̇_to, 0)
-    within rated speed and acceleration (Ruckig); None when Ruckig has none
+    within rated speed (Ruckig; acceleration and jerk as the throws'); None when Ruckig has none
     or its path leaves the rated position limits."""
     inp = InputParameter(kinematics.NUM_JOINTS)
     inp.current_position = list(np.asarray(q_from, float))
@@ -155,8 +162,8 @@ def reach_time_s(q_from, q_to, qd_to) -> float | None:
     inp.target_velocity = list(np.asarray(qd_to, float))
     inp.target_acceleration = [0.0] * kinematics.NUM_JOINTS
     inp.max_velocity = list(VELOCITY_LIMIT_RADPS)
-    inp.max_acceleration = list(ACCELERATION_LIMIT_RADPS2)
-    inp.max_jerk = list(JERK_LIMIT_RADPS3)
+    inp.max_acceleration = list(THROW_ACCELERATION_LIMIT_RADPS2)
+    inp.max_jerk = list(THROW_JERK_LIMIT_RADPS3)
     traj = Trajectory(kinematics.NUM_JOINTS)
     try:
         result = Ruckig(kinematics.NUM_JOINTS).calculate(inp, traj)

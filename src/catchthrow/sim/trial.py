@@ -47,12 +47,14 @@ def _control_plant_for(scenario_yaml: str):
     return plant, plant.CreateDefaultContext()
 
 
-def run_trial(scenario: Scenario, seed: int, *, meshcat=None) -> TrialResult:
+def run_trial(scenario: Scenario, seed: int, *, meshcat=None, launch: Launch | None = None) -> TrialResult:
     """One trial. With `meshcat` (a pydrake Meshcat) it is drawn there live,
-    contact forces included, at no faster than real time."""
+    contact forces included, at no faster than real time. `launch`: this
+    launch instead of the seed's draw from the scenario's launcher (a
+    coverage cell); the seed still drives every other random number."""
     wall_start = time.perf_counter()
     design = load_design(scenario)
-    launch = draw_launch(scenario, seed)
+    launch = draw_launch(scenario, seed) if launch is None else launch
     handles = build_diagram(scenario, design, seed, meshcat=meshcat)
     diagram, station = handles.diagram, handles.station
     plant = station.plant
