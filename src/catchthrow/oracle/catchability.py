@@ -113,18 +113,20 @@ class _ReachModel:
         self.plant = plant
         self.context = plant.CreateDefaultContext()
 
-    def solve(self, p_world_m, facing, cone_rad: float, q_ready, seeds) -> np.ndarray | None:
-        """The configuration of least rated-speed-weighted distance from
-        q_ready with p_GB at p_world and the palm axis within the cone; None
-        when no seed converges to one."""
-        best, best_cost = None, np.inf
+    def solve(self, p_world_m, facing, cone_rad: float, q_ready, seeds) -> list[np.ndarray]:
+        """Every distinct configuration, one per seed that converges, with
+        p_GB at p_world and the palm axis within the cone, each the least
+        rated-speed-weighted distance from q_ready its solve found (a 7-joint
+        arm has branches: which one can also move with the ball is decided
+        by the caller)."""
+        found: list[np.ndarray] = []
         weights = np.diag(1.0 / VELOCITY_LIMIT_RADPS**2)
+        p = np.asarray(p_world_m, float)
         for seed in seeds:
             ik = InverseKinematics(self.plant, self.context, with_joint_limits=False)
             q = ik.q()
             prog = ik.get_mutable_prog()
             prog.AddBoundingBoxConstraint(-POSITION_LIMIT_RAD, POSITION_LIMIT_RAD, q)
-            p = np.asarray(p_world_m, float)
             ik.AddPositionConstraint(
                 self.gripper, kinematics.P_GB_M, self.plant.world_frame(),
                 p - POSITION_TOLERANCE_M, p + POSITION_TOLERANCE_M,
@@ -134,15 +136,36 @@ class _ReachModel:
                 0.0, cone_rad,
             )
             prog.AddQuadraticErrorCost(weights, np.asarray(q_ready, float), q)
-            prog.SetInitialGuess(q, np.asarray(seed, float))
+            prog.SetInitialGuess(q, np.clip(np.asarray(seed, float), -POSITION_LIMIT_RAD, POSITION_LIMIT_RAD))
             result = Solve(prog)
             if not result.is_success():
                 continue
             q_sol = result.GetSolution(q)
-            cost = float((q_sol - q_ready) @ weights @ (q_sol - q_ready))
-            if cost < best_cost:
-                best, best_cost = q_sol, cost
-        return best
+            if all(np.max(np.abs(q_sol - other)) > 1e-3 for other in found):
+                found.append(q_sol)
+        return found
+
+
+def branch_seeds(q_ready, p_base_m) -> list[np.ndarray]:
+    """IK starts covering the arm's branches near a ball point: the ready
+    posture, turned towards the point (joint 1), and each with the wrist
+    flipped (q5 + π, −q6, q7 + π) and the shoulder flipped (q1 + π, −q2,
+    q3 + π); a start outside the limits is clipped by the solve."""
+    q_ready = np.asarray(q_ready, float)
+    turned = q_ready.copy()
+    turned[0] = float(np.arctan2(p_base_m[1], p_base_m[0]))
+    out = [q_ready, turned]
+    for q in (q_ready, turned):
+        wrist = q.copy()
+        wrist[4], wrist[5], wrist[6] = _wrap(q[4] + np.pi), -q[5], _wrap(q[6] + np.pi)
+        shoulder = q.copy()
+        shoulder[0], shoulder[1], shoulder[2] = _wrap(q[0] + np.pi), -q[1], _wrap(q[2] + np.pi)
+        out += [wrist, shoulder]
+    return out
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
 
 
 @functools.cache
@@ -213,27 +236,30 @@ def catchability(
             continue
         examined += 1
         facing = -v / np.linalg.norm(v)
-        seeds = [q_ready] + ([previous] if previous is not None else [])
         # The model's base is at (0, 0, base height): the ball point relative to it.
-        q = model.solve(p - base_m + np.array([0.0, 0.0, base_m[2]]), facing, cone, q_ready, seeds)
-        previous = q
-        if q is None:
-            continue
-        qd = min_norm_joint_velocity(q, ee_velocity_fraction * v)
-        if np.any(np.abs(qd) > VELOCITY_LIMIT_RADPS):
-            continue
-        in_space += 1
-        reach = reach_time_s(q_ready, q, qd)
-        if reach is None:
-            continue
-        axis = kinematics.gripper_pose(q)[:3, 1]
-        intercept = Intercept(
-            t_s=float(t), p_ball_m=p, q_rad=q, qd_radps=qd,
-            axis_angle_deg=float(np.rad2deg(np.arccos(np.clip(axis @ facing, -1.0, 1.0)))),
-            reach_s=reach, margin_s=float(t - t_first_prediction_s - reach),
-        )
-        if best is None or intercept.margin_s > best.margin_s:
-            best = intercept
+        p_model = p - base_m + np.array([0.0, 0.0, base_m[2]])
+        seeds = branch_seeds(q_ready, p - base_m) + ([previous] if previous is not None else [])
+        moving_with_ball, here = False, None
+        for q in model.solve(p_model, facing, cone, q_ready, seeds):
+            qd = min_norm_joint_velocity(q, ee_velocity_fraction * v)
+            if np.any(np.abs(qd) > VELOCITY_LIMIT_RADPS):
+                continue
+            moving_with_ball = True
+            reach = reach_time_s(q_ready, q, qd)
+            if reach is None:
+                continue
+            axis = kinematics.gripper_pose(q)[:3, 1]
+            intercept = Intercept(
+                t_s=float(t), p_ball_m=p, q_rad=q, qd_radps=qd,
+                axis_angle_deg=float(np.rad2deg(np.arccos(np.clip(axis @ facing, -1.0, 1.0)))),
+                reach_s=reach, margin_s=float(t - t_first_prediction_s - reach),
+            )
+            if here is None or intercept.margin_s > here.margin_s:
+                here = intercept
+        in_space += moving_with_ball
+        previous = None if here is None else here.q_rad  # the next time's extra start
+        if here is not None and (best is None or here.margin_s > best.margin_s):
+            best = here
     if best is not None and best.margin_s >= 0.0:
         return Catchability(True, "catchable", best, in_space, examined)
     return Catchability(False, "too_late" if in_space else "no_intercept", best, in_space, examined)
