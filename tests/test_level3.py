@@ -76,12 +76,17 @@ def test_ruckig_conversion_refuses_a_missing_breakpoint(design, monkeypatch):
         ruckig_segment.chain(0.0, [raw])
 
 
+def _random_trajectory_and_limits(cls, seed):
+    """A random two-segment trajectory of this order and random symmetric limits."""
+    rng = np.random.default_rng(seed)
+    traj = cls([0.0, 0.3, 0.5], rng.normal(size=(3, 7)), 2 * rng.normal(size=(3, 7)))
+    return traj, np.abs(rng.normal(size=7)) + 0.5, 3 * np.abs(rng.normal(size=7)) + 0.5
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_exact_limit_check_finds_what_dense_sampling_finds(seed):
-    rng = np.random.default_rng(seed)
-    traj = CubicHermiteTrajectory([0.0, 0.3, 0.5], rng.normal(size=(3, 7)), 2 * rng.normal(size=(3, 7)))
-    lim_p, lim_v = np.abs(rng.normal(size=7)) + 0.5, 3 * np.abs(rng.normal(size=7)) + 0.5
+    traj, lim_p, lim_v = _random_trajectory_and_limits(CubicHermiteTrajectory, seed)
     t = np.linspace(0, 0.5, 20001)
     dense_p = np.abs(traj.position(t)).max(axis=0) > lim_p + 1e-6
     dense_v = np.abs(traj.velocity(t)).max(axis=0) > lim_v + 1e-6
@@ -206,9 +211,7 @@ def test_uct_online_trial_lands_on_the_target(scenario):
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_quintic_quick_check_answers_as_the_sampled_report(seed):
-    rng = np.random.default_rng(seed)
-    traj = QuinticHermiteTrajectory([0.0, 0.3, 0.5], rng.normal(size=(3, 7)), 2 * rng.normal(size=(3, 7)))
-    lim_p, lim_v = np.abs(rng.normal(size=7)) + 0.5, 3 * np.abs(rng.normal(size=7)) + 0.5
+    traj, lim_p, lim_v = _random_trajectory_and_limits(QuinticHermiteTrajectory, seed)
     report = traj.limit_violations(lim_p, lim_v)
     assert traj._within_sampled(lim_p, lim_v, 1e-9) == (not report)
     assert traj.exact_limit_violations(lim_p, lim_v) == report

@@ -42,7 +42,8 @@ from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.solvers import Solve
 from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 
-from catchthrow.planning import ballistics
+from catchthrow.planning import ballistics, ruckig_segment
+from catchthrow.planning.catch import SHOULDER_HEIGHT_M
 from catchthrow.robot import kinematics, models
 from catchthrow.robot.ik import min_norm_joint_velocity
 from catchthrow.robot.limits import (
@@ -59,7 +60,6 @@ TIME_STEP_S = 0.01
 MIN_HEIGHT_ABOVE_BASE_M = 0.05
 # Farther than this from the shoulder no configuration can reach (the iiwa's
 # reach to p_GB is about 1.1 m): the IK is not asked.
-SHOULDER_HEIGHT_M = 0.36
 REACH_BOUND_M = 1.25
 # The position constraint's tolerance (far inside the catch's ε_c).
 POSITION_TOLERANCE_M = 1e-3
@@ -194,9 +194,7 @@ def reach_time_s(q_from, q_to, qd_to) -> float | None:
         return None
     if result not in (Result.Working, Result.Finished):
         return None
-    lo = np.array([e.min for e in traj.position_extrema])
-    hi = np.array([e.max for e in traj.position_extrema])
-    if np.any(hi > POSITION_LIMIT_RAD + 1e-9) or np.any(lo < -POSITION_LIMIT_RAD - 1e-9):
+    if not ruckig_segment.within_position_limits(traj, tolerance_rad=1e-9):
         return None
     return float(traj.duration)
 

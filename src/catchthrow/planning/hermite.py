@@ -194,11 +194,11 @@ class _PiecewisePolynomial:
         return violations
 
     def exact_limit_violations(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9):
-        """`limit_violations` for position and velocity, exact: each piece's
-        extremes are at its ends or where its derivative vanishes. Piecewise
-        cubics (the cubic Hermite, Ruckig's segments) in closed form (a
-        quadratic's roots for the position, the vertex for the velocity);
-        other orders (the quintic) are sampled as `limit_violations` samples them."""
+        """`limit_violations` for position and velocity, exact for piecewise
+        cubics (the cubic Hermite, Ruckig's segments): each piece's extremes
+        are at its ends or where its derivative vanishes (a quadratic's roots
+        for the position, the vertex for the velocity). Other orders are
+        sampled, as `limit_violations` samples them."""
         c = self.coefficients
         if c.shape[1] != 4:
             if self._within_sampled(position_limit_rad, velocity_limit_radps, tolerance):
@@ -207,26 +207,19 @@ class _PiecewisePolynomial:
         if self._within_exactly(position_limit_rad, velocity_limit_radps, tolerance):
             return []  # the common case, answered without building any report
         T = np.diff(self.times_s)[:, None]  # (K, 1)
+        c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]  # (K, J)
         r1, r2, vertex = _cubic_critical_taus(c)
-        candidates = {}
-        for kind, tau, limit in (
-            ("position", np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), r1, r2]), position_limit_rad),
-            ("velocity", np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), vertex]), velocity_limit_radps),
-        ):
+        candidates = {
+            "position": (np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), r1, r2]), 0, position_limit_rad),
+            "velocity": (np.stack([np.zeros_like(r1), np.broadcast_to(T, r1.shape), vertex]), 1, velocity_limit_radps),
+        }
+        violations = []
+        for kind, (tau, derivative, limit) in candidates.items():
             tau = np.clip(np.nan_to_num(tau), 0.0, T[None, :, :])  # (n, K, J)
-            c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]  # (K, J)
-            if kind == "position":
+            if derivative == 0:
                 values = c0 + c1 * tau + c2 * tau**2 + c3 * tau**3
             else:
                 values = c1 + 2 * c2 * tau + 3 * c3 * tau**2
-            candidates[kind] = (tau, values, limit)
-        return self._violations_at(candidates, tolerance)
-
-    def _violations_at(self, candidates: dict, tolerance: float) -> list[LimitViolation]:
-        """The worst excess per (kind, piece, joint) among candidate times:
-        kind → (tau (n, K, J), values (n, K, J), limit)."""
-        violations = []
-        for kind, (tau, values, limit) in candidates.items():
             limit = np.broadcast_to(np.asarray(limit, dtype=float), (self.num_joints,))
             excess = np.abs(values) - limit
             worst = excess.max(axis=0)  # (K, J)

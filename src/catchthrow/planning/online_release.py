@@ -42,7 +42,7 @@ import numpy as np
 from catchthrow.planning import ruckig_segment
 from catchthrow.planning.release_library import ReleaseLibrary
 from catchthrow.planning.throw_eval import least_loaded_velocity, levels_load, pair_loads, stacked_bases, throw_basis
-from catchthrow.robot.limits import POSITION_LIMIT_RAD, THROW_SPEED_FRACTION
+from catchthrow.robot.limits import THROW_SPEED_FRACTION
 
 LIBRARY_CANDIDATES = 8
 ONLINE_CANDIDATES = 6
@@ -86,20 +86,12 @@ def _grid(offset_s: float) -> float:
     return round(round(offset_s / OFFSET_STEP_S) * OFFSET_STEP_S, 6)
 
 
-def _hermite_load(order, offset_s, tail_s, q_c, qd_c, q_r, qd_r) -> float:
-    load, within_positions = throw_basis(order, offset_s, tail_s).load(q_c, qd_c, q_r, qd_r)
-    return load if within_positions else float("inf")
-
-
 def _ruckig_duration(q_c, qd_c, qdd_c, q_r, qd_r) -> float:
     try:
         traj = ruckig_segment.to_release(q_c, qd_c, qdd_c, q_r, qd_r)
     except ruckig_segment.RuckigUnsolved:
         return float("inf")
-    lo, hi = (np.array([getattr(e, name) for e in traj.position_extrema]) for name in ("min", "max"))
-    if np.any(hi > POSITION_LIMIT_RAD) or np.any(lo < -POSITION_LIMIT_RAD):
-        return float("inf")
-    return float(traj.duration)
+    return float(traj.duration) if ruckig_segment.within_position_limits(traj) else float("inf")
 
 
 def library_choice(library: ReleaseLibrary, order: str, q_c, qd_c, qdd_c) -> ReleaseChoice | None:

@@ -25,6 +25,7 @@ from ruckig import ControlInterface, DurationDiscretization, InputParameter, Res
 
 from catchthrow.planning.hermite import _PiecewisePolynomial
 from catchthrow.robot.limits import (
+    POSITION_LIMIT_RAD,
     THROW_ACCELERATION_LIMIT_RADPS2,
     THROW_JERK_LIMIT_RADPS3,
     THROW_SPEED_FRACTION,
@@ -70,6 +71,14 @@ def _solve(inp: InputParameter) -> Trajectory:
     if result not in (Result.Working, Result.Finished):
         raise RuckigUnsolved(f"Ruckig: {result}")
     return traj
+
+
+def within_position_limits(traj: Trajectory, tolerance_rad: float = 0.0) -> bool:
+    """Whether every joint's position extremes stay inside the rated limits
+    (Ruckig does not know them)."""
+    lo = np.array([e.min for e in traj.position_extrema])
+    hi = np.array([e.max for e in traj.position_extrema])
+    return not (np.any(hi > POSITION_LIMIT_RAD + tolerance_rad) or np.any(lo < -POSITION_LIMIT_RAD - tolerance_rad))
 
 
 def to_release(q_c, qd_c, qdd_c, q_r, qd_r) -> Trajectory:

@@ -62,7 +62,10 @@ class ThrowBasis:
     velocity: np.ndarray
     acceleration: np.ndarray
     # (3, n_tau, 4): the three above, stacked, for one product per evaluation.
-    stacked: np.ndarray = field(repr=False, default=None)
+    stacked: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "stacked", np.stack([self.position, self.velocity, self.acceleration]))
 
     def evaluate(self, q_c, qd_c, q_r, qd_r) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(positions, velocities, accelerations), each (n_tau, 7)."""
@@ -165,7 +168,6 @@ def throw_basis(order: str, release_offset_s: float, tail_s: float) -> ThrowBasi
         position=position,
         velocity=velocity,
         acceleration=acceleration,
-        stacked=np.stack([position, velocity, acceleration]),
     )
 
 

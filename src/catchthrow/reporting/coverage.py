@@ -140,7 +140,7 @@ def write_coverage_report(out_dir: str | Path, perception: str) -> Path:
     for x, y in HEAT_MAPS:
         png = heat_map(rows, x, y, out_dir / f"coverage_{y}_vs_{x}.png")
         lines += [f"![{y} vs {x}]({png.name})", ""]
-    mismatched = [(r, label_mismatch(r)) for r in rows if label_mismatch(r)]
+    mismatched = [(r, why) for r in rows if (why := label_mismatch(r)) is not None]
     if mismatched:
         lines += ["## Labels that contradict the oracle", "", "| muzzle height | speed | elevation | azimuth | seed | |",
                   "|---|---|---|---|---|---|"]

@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses as dc
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from catchthrow.config import Scenario
@@ -40,12 +40,11 @@ class CoverageGrid:
     speeds_mps: tuple[float, ...] = (5.5, 6.0, 6.5, 7.0, 7.5)
     elevations_deg: tuple[float, ...] = (15.0, 20.0, 25.0, 30.0)
     azimuths_deg: tuple[float, ...] = (-15.0, -7.5, 0.0, 7.5, 15.0)
-    cells: list = field(default=None, init=False, repr=False, compare=False)
 
-    def __post_init__(self):
-        object.__setattr__(
-            self, "cells", list(itertools.product(self.speeds_mps, self.elevations_deg, self.azimuths_deg))
-        )
+    @property
+    def cells(self) -> list[tuple[float, float, float]]:
+        """(speed, elevation, azimuth) of every cell of one muzzle height, in seed order."""
+        return list(itertools.product(self.speeds_mps, self.elevations_deg, self.azimuths_deg))
 
     @property
     def cells_per_height(self) -> int:
