@@ -7,6 +7,7 @@ Evaluation is vectorised over time and joints. No Drake here.
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -71,6 +72,18 @@ def _cubic_critical_taus(c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
         r2 = np.where(big, (-b - disc) / (2 * a), 0.0)
         vertex = np.where(np.abs(c3) > 1e-12, -c2 / (3 * c3), 0.0)
     return r1, r2, vertex
+
+
+@functools.lru_cache(maxsize=1024)
+def _sample_powers(durations_bytes: bytes, n: int, P: int) -> np.ndarray:
+    """(K, n, P): τ**p at n evenly spaced samples of each piece (durations
+    (K,) as bytes), for `_within_sampled` (cached: a throw's pieces have the
+    durations of a few release times)."""
+    T = np.frombuffer(durations_bytes)
+    tau = np.linspace(0.0, 1.0, n)[None, :] * T[:, None]  # (K, n)
+    powers = tau[:, :, None] ** np.arange(P)
+    powers.setflags(write=False)
+    return powers
 
 
 @dataclass(frozen=True)
@@ -239,9 +252,7 @@ class _PiecewisePolynomial:
         product per derivative)."""
         c = self.coefficients  # (K, P, J)
         P = c.shape[1]
-        T = np.diff(self.times_s)
-        tau = np.linspace(0.0, 1.0, self._SAMPLES_PER_SEGMENT)[None, :] * T[:, None]  # (K, n)
-        powers = tau[:, :, None] ** np.arange(P)  # (K, n, P)
+        powers = _sample_powers(np.diff(self.times_s).tobytes(), self._SAMPLES_PER_SEGMENT, P)  # (K, n, P)
         position = powers @ c
         velocity = powers[:, :, : P - 1] @ (c[:, 1:] * np.arange(1, P)[None, :, None])
         return bool(
@@ -252,33 +263,35 @@ class _PiecewisePolynomial:
     def _within_exactly(self, position_limit_rad, velocity_limit_radps, tolerance: float) -> bool:
         """Whether a piecewise cubic stays within both limits: the values at
         each piece's start, end, velocity roots and velocity vertex (the
-        extremes `exact_limit_violations` looks at, all in one evaluation)."""
+        extremes `exact_limit_violations` looks at), in few array operations.
+
+        The velocity c1 + b τ + a τ² (b = 2 c2, a = 3 c3) has its roots at
+        q/a and c1/q with q = −(b + sign(b)·√(b² − 4 a c1))/2 (the stable
+        form: a linear piece's root is c1/q = −c1/b), its vertex at −c2/a.
+        Where a or q vanish the quotient is ±inf (clipped to the piece's
+        ends) or NaN (no such point: every comparison with NaN is false).
+        """
         c = self.coefficients
-        T = np.diff(self.times_s)[:, None]  # (K, 1)
+        K, _, J = c.shape
         c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
-        lim_p = np.asarray(position_limit_rad, float) + tolerance
-        lim_v = np.asarray(velocity_limit_radps, float) + tolerance
-        if np.any(np.abs(c0) > lim_p) or np.any(np.abs(c1) > lim_v):
+        a, b = 3.0 * c3, 2.0 * c2
+        q = np.sqrt(np.maximum(b * b - 4.0 * a * c1, 0.0))
+        q = -0.5 * (b + np.copysign(q, b))
+        T = np.diff(self.times_s)[:, None]  # (K, 1)
+        tau = np.empty((5, K, J))
+        tau[0] = 0.0
+        tau[1] = T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            np.divide(q, a, out=tau[2])
+            np.divide(c1, q, out=tau[3])
+            np.divide(-c2, a, out=tau[4])
+        np.maximum(tau, 0.0, out=tau)
+        np.minimum(tau, T, out=tau)  # NaN stays NaN
+        position = c0 + tau * (c1 + tau * (c2 + tau * c3))  # (5, K, J)
+        if np.any(np.abs(position) > np.asarray(position_limit_rad, float) + tolerance):
             return False
-        # Velocity c1 + b τ + a τ² (b = 2 c2, a = 3 c3): its roots and vertex,
-        # without a division by a vanishing a or b.
-        a, b = 3 * c3, 2 * c2
-        quadratic, linear = np.abs(a) > 1e-12, np.abs(b) > 1e-12
-        half_over_a = 0.5 / np.where(quadratic, a, 1.0)
-        root = np.sqrt(np.maximum(b * b - 4 * a * c1, 0.0))
-        linear_root = np.where(linear, -c1 / np.where(linear, b, 1.0), 0.0)
-        tau = np.stack([
-            np.broadcast_to(T, c0.shape),
-            np.where(quadratic, (root - b) * half_over_a, linear_root),
-            np.where(quadratic, (-root - b) * half_over_a, 0.0),
-            np.where(quadratic, -b * half_over_a, 0.0),
-        ])
-        tau = np.minimum(np.maximum(tau, 0.0), T)  # (4, K, J)
-        position = c0 + tau * (c1 + tau * (c2 + tau * c3))
-        if np.any(np.abs(position) > lim_p):
-            return False
-        velocity = c1 + tau * (2 * c2 + 3 * tau * c3)
-        return not np.any(np.abs(velocity) > lim_v)
+        velocity = c1 + tau * (b + tau * a)
+        return not np.any(np.abs(velocity) > np.asarray(velocity_limit_radps, float) + tolerance)
 
     def peak_speed_ratio(self, velocity_limit_radps) -> float:
         """max_t max_j |q̇_j(t)| / limit_j."""
@@ -291,14 +304,28 @@ class CubicHermiteTrajectory(_PiecewisePolynomial):
 
     def __init__(self, times_s, positions_rad, velocities_radps):
         t, q, qd, _ = _as_knots(times_s, positions_rad, velocities_radps)
+        super().__init__(times_s=t, coefficients=self._coefficients(t, q, qd))
+
+    @staticmethod
+    def _coefficients(t, q, qd, qdd=None):
         dt = np.diff(t)[:, None]
         q0, q1, v0, v1 = q[:-1], q[1:], qd[:-1], qd[1:]
         # Expanding eq. (5) with s = τ/Δt gives these power-basis coefficients.
-        c0 = q0
-        c1 = v0
-        c2 = (3 * (q1 - q0) / dt - 2 * v0 - v1) / dt
-        c3 = (2 * (q0 - q1) / dt + v0 + v1) / dt**2
-        super().__init__(times_s=t, coefficients=np.stack([c0, c1, c2, c3], axis=1))
+        c = np.empty((len(dt), 4, q.shape[1]))
+        c[:, 0] = q0
+        c[:, 1] = v0
+        c[:, 2] = (3 * (q1 - q0) / dt - 2 * v0 - v1) / dt
+        c[:, 3] = (2 * (q0 - q1) / dt + v0 + v1) / dt**2
+        return c
+
+    @classmethod
+    def from_knot_arrays(cls, t, q, qd):
+        """The same trajectory from knot arrays already of the right shapes
+        and dtype (t (N,) increasing, q and q̇ (N, J)): no conversion or
+        validation (the transition's hot path builds its knots itself)."""
+        traj = cls.__new__(cls)
+        _PiecewisePolynomial.__init__(traj, times_s=t, coefficients=cls._coefficients(t, q, qd))
+        return traj
 
 
 def hermite_basis(s):
@@ -322,17 +349,24 @@ class QuinticHermiteTrajectory(_PiecewisePolynomial):
 
     def __init__(self, times_s, positions_rad, velocities_radps, accelerations_radps2=None):
         t, q, qd, qdd = _as_knots(times_s, positions_rad, velocities_radps, accelerations_radps2)
+        super().__init__(times_s=t, coefficients=self._coefficients(t, q, qd, qdd))
+
+    @staticmethod
+    def _coefficients(t, q, qd, qdd=None):
         if qdd is None:
             qdd = np.zeros_like(q)
         T = np.diff(t)[:, None]
         q0, q1, v0, v1, a0, a1 = q[:-1], q[1:], qd[:-1], qd[1:], qdd[:-1], qdd[1:]
-        c0, c1, c2 = q0, v0, a0 / 2
+        c = np.empty((len(T), 6, q.shape[1]))
+        c[:, 0], c[:, 1], c[:, 2] = q0, v0, a0 / 2
         # Solve the 3x3 end conditions in closed form (standard quintic).
         h = q1 - q0
-        c3 = (20 * h - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T**2) / (2 * T**3)
-        c4 = (-30 * h + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T**2) / (2 * T**4)
-        c5 = (12 * h - 6 * (v1 + v0) * T + (a1 - a0) * T**2) / (2 * T**5)
-        super().__init__(times_s=t, coefficients=np.stack([c0, c1, c2, c3, c4, c5], axis=1))
+        c[:, 3] = (20 * h - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T**2) / (2 * T**3)
+        c[:, 4] = (-30 * h + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T**2) / (2 * T**4)
+        c[:, 5] = (12 * h - 6 * (v1 + v0) * T + (a1 - a0) * T**2) / (2 * T**5)
+        return c
+
+    from_knot_arrays = classmethod(CubicHermiteTrajectory.from_knot_arrays.__func__)
 
 
 class PiecewisePolynomialTrajectory(_PiecewisePolynomial):

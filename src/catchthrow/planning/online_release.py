@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import functools
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -77,6 +77,9 @@ class ReleaseChoice:
     release_offset_s: float  # the Hermite orders' Δt_r (ruckig: its own duration)
     load: float
     source: str  # "library", "online"
+    # `ruckig`: the time-optimal segment to this release state from the
+    # measured catch state, as found while choosing (the throw reuses it).
+    ruckig_release: object = field(default=None, compare=False, repr=False)
 
     def cost(self) -> tuple[float, float]:
         return (round(self.release_offset_s, 6), self.load)
@@ -86,12 +89,18 @@ def _grid(offset_s: float) -> float:
     return round(round(offset_s / OFFSET_STEP_S) * OFFSET_STEP_S, 6)
 
 
-def _ruckig_duration(q_c, qd_c, qdd_c, q_r, qd_r) -> float:
+def _ruckig_release(q_c, qd_c, qdd_c, q_r, qd_r):
+    """Ruckig's segment to (q_r, q̇_r), or None when it has none or leaves
+    the position limits."""
     try:
         traj = ruckig_segment.to_release(q_c, qd_c, qdd_c, q_r, qd_r)
     except ruckig_segment.RuckigUnsolved:
-        return float("inf")
-    return float(traj.duration) if ruckig_segment.within_position_limits(traj) else float("inf")
+        return None
+    return traj if ruckig_segment.within_position_limits(traj) else None
+
+
+def _duration(traj) -> float:
+    return float("inf") if traj is None else float(traj.duration)
 
 
 def library_choice(library: ReleaseLibrary, order: str, q_c, qd_c, qdd_c) -> ReleaseChoice | None:
@@ -106,21 +115,39 @@ def library_choice(library: ReleaseLibrary, order: str, q_c, qd_c, qdd_c) -> Rel
     if order == "ruckig":
         for i in index:
             q_r, qd_r = library.q_r_rad[i], library.qd_r_radps[i]
-            duration = _ruckig_duration(q_c, qd_c, qdd_c, q_r, qd_r)
-            if np.isfinite(duration):
-                return ReleaseChoice(q_r, qd_r, duration, 0.0, "library")
+            segment = _ruckig_release(q_c, qd_c, qdd_c, q_r, qd_r)
+            if segment is not None:
+                return ReleaseChoice(q_r, qd_r, float(segment.duration), 0.0, "library", segment)
         return None
     own = library.release_offset_s[index]
     Q_r, QD_r = library.q_r_rad[index], library.qd_r_radps[index]
     levels = _levels(tuple(sorted(set(own.tolist()))))
-    # Every (level, entry) at once; an entry counts from its own release time up.
-    loads, within = levels_load(stacked_bases(order, levels, library.tail_s), q_c, qd_c, Q_r, QD_r)
-    ok = within & (loads <= THROW_SPEED_FRACTION) & (own[None, :] <= np.array(levels)[:, None] + 1e-9)
-    hits = np.argwhere(ok)  # row-major: the shortest level first, then the nearest entry
-    if len(hits) == 0:
-        return None
-    level, k = hits[0]
-    return ReleaseChoice(Q_r[k], QD_r[k], float(levels[level]), float(loads[level, k]), "library")
+    # Every (level, entry) at once, the first FIRST_LEVELS levels first (they
+    # hold the answer for most catch states); an entry counts from its own
+    # release time up.
+    for first, last in ((0, FIRST_LEVELS), (FIRST_LEVELS, len(levels))):
+        tried = levels[first:last]
+        if not tried:
+            break
+        loads, within = levels_load(stacked_bases(order, tried, library.tail_s), q_c, qd_c, Q_r, QD_r)
+        ok = within & (loads <= THROW_SPEED_FRACTION) & (own[None, :] <= _column(tried))
+        hits = np.argwhere(ok)  # row-major: the shortest level first, then the nearest entry
+        if len(hits):
+            level, k = hits[0]
+            return ReleaseChoice(Q_r[k], QD_r[k], float(tried[level]), float(loads[level, k]), "library")
+    return None
+
+
+# `library_choice` evaluates this many of its release times first.
+FIRST_LEVELS = 3
+
+
+@functools.lru_cache(maxsize=1024)
+def _column(levels: tuple[float, ...]) -> np.ndarray:
+    """The release times as a column (L, 1), with the comparison's 1e-9 slack."""
+    column = np.array(levels)[:, None] + 1e-9
+    column.setflags(write=False)
+    return column
 
 
 @functools.lru_cache(maxsize=256)
@@ -189,19 +216,21 @@ def _online_ruckig_choice(library, q_c, qd_c, qdd_c, deadline: float, best):
         if time.perf_counter() > deadline:
             break
         q_r, qd_r = library.q_r_rad[i], library.qd_r_radps[i]
-        timed.append((_ruckig_duration(q_c, qd_c, qdd_c, q_r, qd_r), int(i), qd_r))
+        segment = _ruckig_release(q_c, qd_c, qdd_c, q_r, qd_r)
+        timed.append((_duration(segment), int(i), qd_r, segment))
     timed.sort(key=lambda x: x[0])  # stable: the nearest first among equals
-    tried = [(duration, i, qd_r) for duration, i, qd_r in timed if np.isfinite(duration)]
-    for _, i, qd_r in tried[:RUCKIG_REOPTIMISED]:
+    tried = [row for row in timed if row[3] is not None]
+    for _, i, qd_r, _ in tried[:RUCKIG_REOPTIMISED]:
         if time.perf_counter() > deadline:
             break
         q_r = library.q_r_rad[i]
         basis = throw_basis("cubic", float(library.release_offset_s[i]), library.tail_s)
         qd_new = least_loaded_velocity(basis, q_c, qd_c, q_r, qd_r, iterations=6)[0]
-        tried.append((_ruckig_duration(q_c, qd_c, qdd_c, q_r, qd_new), i, qd_new))
-    for duration, i, qd_r in tried:
-        if np.isfinite(duration) and (best is None or duration < best.release_offset_s):
-            best = ReleaseChoice(library.q_r_rad[i], qd_r, duration, 0.0, "online")
+        segment = _ruckig_release(q_c, qd_c, qdd_c, q_r, qd_new)
+        tried.append((_duration(segment), i, qd_new, segment))
+    for duration, i, qd_r, segment in tried:
+        if segment is not None and (best is None or duration < best.release_offset_s):
+            best = ReleaseChoice(library.q_r_rad[i], qd_r, duration, 0.0, "online", segment)
     return best
 
 

@@ -211,12 +211,15 @@ def final_state(q_r, qd_r, tail_s: float):
 
 def throw_trajectory(order_cls, t_c, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s):
     """The throw of eqs. (3)–(9): (t_c, q_c, q̇_c) → (t_r, q_r, q̇_r) → (t_f, q_f, 0)."""
-    q_f, qd_f = final_state(q_r, qd_r, final_offset_s - release_offset_s)
-    return order_cls(
-        [t_c, t_c + release_offset_s, t_c + final_offset_s],
-        [q_c, q_r, q_f],
-        [qd_c, qd_r, qd_f],
-    )
+    tail_s = final_offset_s - release_offset_s
+    J = np.shape(q_c)[-1]
+    q, qd = np.empty((3, J)), np.zeros((3, J))
+    q[0], q[1], qd[0], qd[1] = q_c, q_r, qd_c, qd_r
+    q[2] = q[1] + qd[1] * tail_s / 2  # final_state: rest after a linear ramp-down over the tail
+    t = np.array([t_c, t_c + release_offset_s, t_c + final_offset_s], dtype=float)
+    if not (t[0] < t[1] < t[2]):
+        raise ValueError("knot times must be strictly increasing")
+    return order_cls.from_knot_arrays(t, q, qd)
 
 
 def _cubic_throw(q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s):

@@ -19,6 +19,7 @@ cubic pieces).
 from __future__ import annotations
 
 import functools
+import itertools
 
 import numpy as np
 from ruckig import ControlInterface, DurationDiscretization, InputParameter, Result, Ruckig, RuckigError, Trajectory
@@ -76,9 +77,13 @@ def _solve(inp: InputParameter) -> Trajectory:
 def within_position_limits(traj: Trajectory, tolerance_rad: float = 0.0) -> bool:
     """Whether every joint's position extremes stay inside the rated limits
     (Ruckig does not know them)."""
-    lo = np.array([e.min for e in traj.position_extrema])
-    hi = np.array([e.max for e in traj.position_extrema])
-    return not (np.any(hi > POSITION_LIMIT_RAD + tolerance_rad) or np.any(lo < -POSITION_LIMIT_RAD - tolerance_rad))
+    return all(
+        -limit - tolerance_rad <= extrema.min and extrema.max <= limit + tolerance_rad
+        for extrema, limit in zip(traj.position_extrema, _POSITION_LIMITS, strict=True)
+    )
+
+
+_POSITION_LIMITS = tuple(POSITION_LIMIT_RAD.tolist())
 
 
 def to_release(q_c, qd_c, qdd_c, q_r, qd_r) -> Trajectory:
@@ -101,6 +106,35 @@ def to_rest(q_r, qd_r) -> Trajectory:
     inp.target_acceleration = [0.0] * NUM_JOINTS
     _limits(inp)
     return _solve(inp)
+
+
+def to_intercept(q_now, qd_now, q_i, qd_i, duration_s: float, speed_fraction: float) -> Trajectory | None:
+    """The catch motion's time-optimal alternative: jerk-limited from
+    (q_now, q̇_now, 0) to (q_i, q̇_i, 0) in exactly `duration_s`, within
+    `speed_fraction` of rated speed and the throw's acceleration and jerk
+    bounds; None when it needs longer, Ruckig has none, or it leaves the
+    rated position limits."""
+    inp = InputParameter(NUM_JOINTS)
+    inp.current_position, inp.current_velocity = list(q_now), list(qd_now)
+    inp.current_acceleration = [0.0] * NUM_JOINTS
+    inp.target_position, inp.target_velocity = list(q_i), list(qd_i)
+    inp.target_acceleration = [0.0] * NUM_JOINTS
+    inp.max_velocity = list(speed_fraction * VELOCITY_LIMIT_RADPS)
+    inp.max_acceleration = list(THROW_ACCELERATION_LIMIT_RADPS2)
+    inp.max_jerk = list(THROW_JERK_LIMIT_RADPS3)
+    inp.minimum_duration = float(duration_s)
+    traj = Trajectory(NUM_JOINTS)
+    try:
+        result = Ruckig(NUM_JOINTS).calculate(inp, traj)
+    except RuckigError:
+        return None
+    if result not in (Result.Working, Result.Finished) or abs(traj.duration - duration_s) > _INTERCEPT_TIME_TOLERANCE_S:
+        return None
+    return traj if within_position_limits(traj) else None
+
+
+# `to_intercept` arrives this close to the asked time (or it is refused).
+_INTERCEPT_TIME_TOLERANCE_S = 1e-6
 
 
 def _breakpoints(traj: Trajectory) -> np.ndarray:
@@ -130,7 +164,9 @@ def _extend_cumulative(points: list[float], start: float, durations) -> None:
 
 def _states(traj: Trajectory, times) -> np.ndarray:
     """(n, 3, J): position, velocity and acceleration at each time."""
-    return np.array([traj.at_time(t) for t in times.tolist()])
+    at_time, flat = traj.at_time, itertools.chain.from_iterable
+    values = np.fromiter(flat(flat(at_time(t) for t in times.tolist())), float, count=len(times) * 3 * NUM_JOINTS)
+    return values.reshape(len(times), 3, NUM_JOINTS)
 
 
 def _cubic_pieces(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
@@ -138,18 +174,20 @@ def _cubic_pieces(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     t = _breakpoints(traj)
     states = _states(traj, t)
     p, v, a = states[:, 0], states[:, 1], states[:, 2]
-    dt = np.diff(t)[:, None]
-    jerk = (a[1:] - a[:-1]) / dt
-    coefficients = np.stack([p[:-1], v[:-1], a[:-1] / 2, jerk / 6], axis=1)
+    tau = np.diff(t)[:, None]
+    c = np.empty((len(tau), 4, NUM_JOINTS))
+    c[:, 0], c[:, 1], c[:, 2] = p[:-1], v[:-1], a[:-1] / 2
+    c[:, 3] = (a[1:] - a[:-1]) / tau / 6  # the piece's constant jerk / 6
     # The conversion is exact if the breakpoints are right: each piece must
     # end where Ruckig says the trajectory is at its next breakpoint (a jerk
     # change inside a piece would leave its end position and velocity off).
-    c, tau = coefficients, dt
     end_p = c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3]))
     end_v = c[:, 1] + tau * (2 * c[:, 2] + 3 * tau * c[:, 3])
-    if max(np.max(np.abs(end_p - p[1:])), np.max(np.abs(end_v - v[1:]))) > _CONVERSION_TOLERANCE:
+    end_p -= p[1:]
+    end_v -= v[1:]
+    if max(-end_p.min(), end_p.max(), -end_v.min(), end_v.max()) > _CONVERSION_TOLERANCE:
         raise RuntimeError("Ruckig profile conversion failed: a joint's jerk is not constant between breakpoints")
-    return t, coefficients
+    return t, c
 
 
 def chain(t_start_s: float, trajectories: list[Trajectory]) -> RuckigTrajectory:
@@ -178,8 +216,10 @@ def _rest_pieces(q_r: tuple[float, ...], qd_r: tuple[float, ...]):
     return traj.duration, t, coefficients
 
 
-def ruckig_throw(t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r) -> tuple[RuckigTrajectory, float]:
-    """(trajectory, t_r): catch state → release state → rest, time-optimal."""
-    first = to_release(q_c, qd_c, qdd_c, q_r, qd_r)
+def ruckig_throw(t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, first: Trajectory | None = None) -> tuple[RuckigTrajectory, float]:
+    """(trajectory, t_r): catch state → release state → rest, time-optimal
+    (`first`: `to_release` of these states, when the caller has solved it)."""
+    if first is None:
+        first = to_release(q_c, qd_c, qdd_c, q_r, qd_r)
     rest = _rest_pieces(tuple(np.asarray(q_r, float).tolist()), tuple(np.asarray(qd_r, float).tolist()))
     return _chain_pieces(t_c_s, [(first.duration, *_cubic_pieces(first)), rest]), t_c_s + first.duration

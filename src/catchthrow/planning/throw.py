@@ -83,17 +83,19 @@ def _describe(violations: list[LimitViolation]) -> str:
 
 
 def throw_segment(
-    order: str, t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, release_offset_s: float, final_offset_s: float
+    order: str, t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, release_offset_s: float, final_offset_s: float,
+    ruckig_release=None,
 ):
     """(trajectory, t_r) from (t_c, q_c, q̇_c[, q̈_c]) through (q_r, q̇_r) to rest.
 
     Hermite orders: knots at t_c, t_c + release_offset_s and t_c +
     final_offset_s (eqs. 3–9). `ruckig`: time-optimal from (q_c, q̇_c, q̈_c),
-    so t_r is Ruckig's and the offsets are not used.
+    so t_r is Ruckig's and the offsets are not used (`ruckig_release`: its
+    segment to the release state, when already solved for this state).
     """
     if order == "ruckig":
         qdd_c = np.zeros(7) if qdd_c is None else qdd_c
-        return ruckig_segment.ruckig_throw(t_c_s, q_c, qd_c, qdd_c, q_r, qd_r)
+        return ruckig_segment.ruckig_throw(t_c_s, q_c, qd_c, qdd_c, q_r, qd_r, first=ruckig_release)
     traj = throw_trajectory(TRAJECTORY_ORDERS[order], t_c_s, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
     return traj, t_c_s + release_offset_s
 
@@ -210,7 +212,7 @@ def plan_chosen_throw(order: str, t_c_s: float, q_c, qd_c, qdd_c, choice, tail_s
     try:
         traj, t_r = throw_segment(
             order, t_c_s, q_c, qd_c, qdd_c, choice.q_r_rad, choice.qd_r_radps,
-            choice.release_offset_s, choice.release_offset_s + tail_s,
+            choice.release_offset_s, choice.release_offset_s + tail_s, ruckig_release=choice.ruckig_release,
         )
     except ruckig_segment.RuckigUnsolved as e:
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, str(e), [])
