@@ -27,7 +27,7 @@ from pathlib import Path
 # Fields that measure the computer, not the simulation.
 WALL_CLOCK_FIELDS = ("transition_latency_s", "wall_time_s", "perception_frame_wall_ms_p50")
 # Fields added on purpose by a change (not present before it).
-ADDED_FIELDS = ("schema_version",)
+ADDED_FIELDS = ("schema_version", "catch_motion")
 
 # (run name, planner, perception, first seed, trials)
 DEFAULT_SET = (

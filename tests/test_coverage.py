@@ -61,6 +61,8 @@ def test_a_label_that_contradicts_the_oracle_is_named():
     assert label_mismatch({**row, "planner_failure": "perception_latency"}) is None
     assert "no intercept" in label_mismatch({**row, "planner_failure": "perception_latency", "oracle": "no_intercept"})
     assert label_mismatch({**row, "caught": True}) is None
+    # A launch the oracle reaches in time is not "too late" for the planner either.
+    assert "in time" in label_mismatch({**row, "planner_failure": "perception_latency", "oracle": "catchable"})
 
 
 def test_the_default_grid_spans_the_issues_ranges():

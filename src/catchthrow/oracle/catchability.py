@@ -21,7 +21,10 @@ exists, it asks, at every intercept time on the true flight path (every
    position, speed and torque, not acceleration: the reach is held to the
    acceleration and jerk bounds the throws are planned with
    (`robot.limits.THROW_ACCELERATION_LIMIT_RADPS2`, whose torque the trials
-   audit), above what any catch motion of the planner uses.
+   audit), above what any catch motion of the planner uses. The arm must
+   also be able to stop from that state within the position limits
+   (`planning.ruckig_segment.stop_from`, the same bounds): a state it
+   cannot brake from without passing a limit is not one it may be in.
 
 The answer is yes or no, with the intercept of the largest time margin
 (arrival slack) and, for a no, why: `no_intercept` (no configuration reaches
@@ -45,7 +48,7 @@ from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 from catchthrow.planning import ballistics, ruckig_segment
 from catchthrow.planning.catch import SHOULDER_HEIGHT_M
 from catchthrow.robot import kinematics, models
-from catchthrow.robot.ik import min_norm_joint_velocity
+from catchthrow.robot.ik import branch_seeds, min_norm_joint_velocity
 from catchthrow.robot.limits import (
     POSITION_LIMIT_RAD,
     THROW_ACCELERATION_LIMIT_RADPS2,
@@ -146,28 +149,6 @@ class _ReachModel:
         return found
 
 
-def branch_seeds(q_ready, p_base_m) -> list[np.ndarray]:
-    """IK starts covering the arm's branches near a ball point: the ready
-    posture, turned towards the point (joint 1), and each with the wrist
-    flipped (q5 + π, −q6, q7 + π) and the shoulder flipped (q1 + π, −q2,
-    q3 + π); a start outside the limits is clipped by the solve."""
-    q_ready = np.asarray(q_ready, float)
-    turned = q_ready.copy()
-    turned[0] = float(np.arctan2(p_base_m[1], p_base_m[0]))
-    out = [q_ready, turned]
-    for q in (q_ready, turned):
-        wrist = q.copy()
-        wrist[4], wrist[5], wrist[6] = _wrap(q[4] + np.pi), -q[5], _wrap(q[6] + np.pi)
-        shoulder = q.copy()
-        shoulder[0], shoulder[1], shoulder[2] = _wrap(q[0] + np.pi), -q[1], _wrap(q[2] + np.pi)
-        out += [wrist, shoulder]
-    return out
-
-
-def _wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)
-
-
 @functools.cache
 def _reach_model(base_height_m: float) -> _ReachModel:
     return _ReachModel(base_height_m)
@@ -244,7 +225,7 @@ def catchability(
                 continue
             moving_with_ball = True
             reach = reach_time_s(q_ready, q, qd)
-            if reach is None:
+            if reach is None or ruckig_segment.stop_from(q, qd) is None:
                 continue
             axis = kinematics.gripper_pose(q)[:3, 1]
             intercept = Intercept(

@@ -7,6 +7,13 @@ the palm facing the oncoming ball (or tilted from it by one of the scenario's
 `catch.approach_tilts_deg`), give the gripper a velocity that moves
 with the ball (a fraction of the ball's velocity, so q̇_c ≠ 0), and build the
 C¹ motion: current state → intercept state → follow-through to rest.
+
+Where no such Hermite motion is within the limits in time (a launch at the
+edge of reach), the rescue: Ruckig's time-optimal, jerk-limited motion to
+the same intercepts, then to every intercept time within reach with the
+palm axis anywhere in the cone of the tilts (`robot.ik.solve_cone_ik`),
+ending in the fastest stop the limits allow. Its search decides the failure
+label, as the catchability oracle (catchthrow.oracle) does offline.
 """
 
 from __future__ import annotations
@@ -15,10 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from catchthrow.planning import ruckig_segment
 from catchthrow.planning.failure import FailureReason
-from catchthrow.planning.hermite import CubicHermiteTrajectory
+from catchthrow.planning.hermite import CubicHermiteTrajectory, _PiecewisePolynomial
 from catchthrow.planning.prediction import BallPrediction
-from catchthrow.robot.ik import min_norm_joint_velocity, solve_catch_ik
+from catchthrow.robot import kinematics
+from catchthrow.robot.ik import branch_seeds, min_norm_joint_velocity, solve_catch_ik, solve_cone_ik
 from catchthrow.robot.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 # Seed for the ready-posture IK: elbow up, hand out towards the launcher side.
@@ -37,6 +46,14 @@ THROW_RATIO_TARGET = 0.97
 THROW_INFEASIBLE_PENALTY = 10.0
 # Among otherwise equal intercepts, the palm facing the ball squarely wins.
 TILT_PENALTY_PER_RAD = 0.1
+# Where neither finds a catch in time, the time-optimal search over every
+# intercept time (this step) within reach (this far from the shoulder, the
+# ball point above the base by this much), the palm axis free within the
+# cone of the tilts (no narrower than this).
+CONE_SEARCH_STEP_S = 0.01
+CONE_SEARCH_REACH_M = 1.25
+CONE_SEARCH_MIN_HEIGHT_M = 0.05
+MIN_CONE_HALF_ANGLE_DEG = 5.0
 
 
 @dataclass(frozen=True)
@@ -46,9 +63,10 @@ class CatchPlan:
     q_intercept_rad: np.ndarray
     qd_intercept_radps: np.ndarray
     p_intercept_m: np.ndarray  # world
-    trajectory: CubicHermiteTrajectory
+    trajectory: _PiecewisePolynomial  # cubic Hermite, or Ruckig's then the follow-through
     peak_speed_ratio: float
     approach_tilt_deg: float = 0.0  # palm tilt from facing the oncoming ball
+    motion: str = "hermite"  # "hermite" (catch_motion) or "time_optimal" (time_optimal_catch_motion)
 
 
 @dataclass(frozen=True)
@@ -117,6 +135,22 @@ def catch_motion(t_now, q_now, qd_now, t_i, q_i, qd_i, ramp_fraction: float = 0.
     return CubicHermiteTrajectory(times + tail[0], qs + tail[1], qds + tail[2])
 
 
+def time_optimal_catch_motion(t_now, q_now, qd_now, t_i, q_i, qd_i, speed_fraction: float):
+    """The catch motion when no Hermite one is within the limits in time:
+    Ruckig's jerk-limited motion arriving at t_i exactly
+    (ruckig_segment.to_intercept), then the fastest jerk-limited stop
+    (ruckig_segment.stop_from) as its follow-through. (trajectory, arrival
+    time), or None when it cannot arrive by t_i or cannot stop within the
+    position limits."""
+    first = ruckig_segment.to_intercept(q_now, qd_now, q_i, qd_i, t_i - t_now, speed_fraction)
+    if first is None:
+        return None
+    stop = ruckig_segment.stop_from(q_i, qd_i)
+    if stop is None:
+        return None
+    return ruckig_segment.chain(t_now, [first, stop]), t_now + first.duration
+
+
 def tilted_axis(approach: np.ndarray, toward: np.ndarray, tilt_rad: float) -> np.ndarray | None:
     """`approach` rotated by tilt_rad in the plane it spans with `toward`
     (positive: towards `toward`); None when that plane is undefined
@@ -150,6 +184,7 @@ def plan_catch(
     ramp_fraction: float = 0.0,
     approach_tilts_deg=(0.0,),
     throw_state_delay_s: float = 0.0,
+    rescue: bool = True,
 ) -> CatchPlan | NoCatch:
     """Best reachable intercept from the current planned arm state.
 
@@ -167,26 +202,58 @@ def plan_catch(
     towards the shoulder, folding the elbow). The tilt is the only freedom
     that changes the elbow angle at a given ball point, and so the gap to
     the fixed release state.
+
+    With `rescue`, where no Hermite motion reaches an intercept within the
+    limits in time, the time-optimal motion (Ruckig, `time_optimal_catch_motion`)
+    is tried at the same intercepts, and then at every intercept time within
+    reach with the palm axis free in the cone of the tilts (`solve_cone_ik`):
+    the catch an arm can make at the edge of its reach. Its failure labels
+    follow that search: `workspace_boundary` where no configuration reaches
+    the ball on the predicted path, `perception_latency` where one does but
+    none in time.
     """
     base_m = np.asarray(base_m, float)
     in_zone = reachable_times(prediction, base_m, t_now_s, t_now_s + horizon_s)
-    if in_zone.size == 0:
-        return NoCatch(FailureReason.WORKSPACE_BOUNDARY, "the predicted ball path never enters the catch zone")
-    t_lo = max(in_zone[0], t_now_s + min_lead_s)
-    t_hi = in_zone[-1]
-    if t_lo > t_hi:
-        return NoCatch(
-            FailureReason.PERCEPTION_LATENCY,
-            f"the ball leaves the catch zone at t = {t_hi:.3f} s, before the earliest reachable intercept "
-            f"t = {t_lo:.3f} s (planning at t = {t_now_s:.3f} s)",
-        )
-    candidates = np.linspace(t_lo, t_hi, intercept_samples)
+    candidates = np.array([])
+    if in_zone.size:
+        t_lo, t_hi = max(in_zone[0], t_now_s + min_lead_s), in_zone[-1]
+        if t_lo <= t_hi:
+            candidates = np.linspace(t_lo, t_hi, intercept_samples)
     best: CatchPlan | None = None
     best_score = np.inf
     worst_reason = FailureReason.WORKSPACE_BOUNDARY
     tilts_rad = np.deg2rad(np.asarray(approach_tilts_deg, float))
     prev_q = [np.asarray(q_ready_rad, float)] * len(tilts_rad)  # warm start per tilt
     shoulder_m = np.array([0.0, 0.0, SHOULDER_HEIGHT_M])
+    late = []  # (t_i, q_i, q̇_i, tilt, ball point): in reach, but no Hermite motion within the limits in time
+
+    def _scored(traj, t_i, q_i, qd_i, tilt_rad, p_world, motion):
+        """(score, plan) of a catch motion within the limits."""
+        ratio = traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
+        score = ratio + 0.05 * float(np.linalg.norm((q_i - q_ready_rad) / VELOCITY_LIMIT_RADPS))
+        score += TILT_PENALTY_PER_RAD * abs(float(tilt_rad))
+        if throw_speed_ratio is not None:
+            # The throw starts where the grasp is confirmed: at the intercept
+            # (eq. 1), or `throw_state_delay_s` later on the follow-through.
+            if throw_state_delay_s > 0.0:
+                t_c = t_i + throw_state_delay_s
+                throw_ratio = throw_speed_ratio(traj.position(t_c), traj.velocity(t_c))
+            else:
+                throw_ratio = throw_speed_ratio(q_i, qd_i)
+            score += throw_ratio + (THROW_INFEASIBLE_PENALTY if throw_ratio > THROW_RATIO_TARGET else 0.0)
+        plan = CatchPlan(
+            t_plan_s=t_now_s,
+            t_intercept_s=float(t_i),
+            q_intercept_rad=q_i,
+            qd_intercept_radps=qd_i,
+            p_intercept_m=p_world,
+            trajectory=traj,
+            peak_speed_ratio=ratio,
+            approach_tilt_deg=float(np.rad2deg(tilt_rad)),
+            motion=motion,
+        )
+        return score, plan
+
     for t_i in candidates:
         p_world = prediction.position(t_i)
         v_ball = prediction.velocity(t_i)
@@ -210,42 +277,138 @@ def plan_catch(
             violations = traj.limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS)
             if violations:
                 worst_reason = FailureReason.PERCEPTION_LATENCY  # reachable in space, not in time
+                late.append((float(t_i), ik.q_rad, qd_i, float(tilt_rad), p_world))
                 continue
-            ratio = traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
-            score = ratio + 0.05 * float(np.linalg.norm((ik.q_rad - q_ready_rad) / VELOCITY_LIMIT_RADPS))
-            score += TILT_PENALTY_PER_RAD * abs(float(tilt_rad))
-            if throw_speed_ratio is not None:
-                # The throw starts where the grasp is confirmed: at the intercept
-                # (eq. 1), or `throw_state_delay_s` later on the follow-through.
-                if throw_state_delay_s > 0.0:
-                    t_c = t_i + throw_state_delay_s
-                    throw_ratio = throw_speed_ratio(traj.position(t_c), traj.velocity(t_c))
-                else:
-                    throw_ratio = throw_speed_ratio(ik.q_rad, qd_i)
-                score += throw_ratio + (THROW_INFEASIBLE_PENALTY if throw_ratio > THROW_RATIO_TARGET else 0.0)
-            if score < best_score:
-                best_score = score
-                best = CatchPlan(
-                    t_plan_s=t_now_s,
-                    t_intercept_s=float(t_i),
-                    q_intercept_rad=ik.q_rad,
-                    qd_intercept_radps=qd_i,
-                    p_intercept_m=p_world,
-                    trajectory=traj,
-                    peak_speed_ratio=ratio,
-                    approach_tilt_deg=float(np.rad2deg(tilt_rad)),
+            best, best_score = _better(
+                best, best_score, _scored(traj, t_i, ik.q_rad, qd_i, tilt_rad, p_world, "hermite"),
+            )
+    if best is None and rescue:
+        # Reachable in space but not in time by a Hermite motion: the
+        # time-optimal one, at the same intercepts.
+        for t_i, q_i, qd_i, tilt_rad, p_world in late:
+            motion = time_optimal_catch_motion(t_now_s, q_now_rad, qd_now_radps, t_i, q_i, qd_i, speed_fraction_max)
+            if motion is None:
+                continue
+            traj, t_arrive = motion
+            if traj.exact_limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS):
+                continue
+            best, best_score = _better(
+                best, best_score, _scored(traj, t_arrive, q_i, qd_i, tilt_rad, prediction.position(t_arrive), "time_optimal"),
+            )
+    if best is None and rescue:
+        # Still none: every intercept time within reach, the palm axis free
+        # in the cone of the tilts, the motion time-optimal.
+        in_space = False
+        cone_rad = np.deg2rad(cone_half_angle_deg(approach_tilts_deg))
+        previous = None
+        for t_i, p_world, facing in _times_in_reach(prediction, base_m, t_now_s + min_lead_s, t_now_s + horizon_s):
+            here = None
+            seeds = [previous, q_now_rad] + branch_seeds(q_ready_rad, p_world - base_m)
+            for q_i, qd_i in _cone_configurations(
+                p_world - base_m, facing, cone_rad, seeds, q_now_rad, ee_velocity_fraction * prediction.velocity(t_i),
+            ):
+                in_space, here = True, q_i
+                if np.any(np.abs(qd_i) > speed_fraction_max * VELOCITY_LIMIT_RADPS):
+                    continue
+                motion = time_optimal_catch_motion(t_now_s, q_now_rad, qd_now_radps, t_i, q_i, qd_i, speed_fraction_max)
+                if motion is None:
+                    continue
+                traj, t_arrive = motion
+                if traj.exact_limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS):
+                    continue
+                axis = kinematics.gripper_pose(q_i)[:3, 1]
+                tilt_rad = float(np.arccos(np.clip(axis @ facing, -1.0, 1.0)))
+                best, best_score = _better(
+                    best, best_score,
+                    _scored(traj, t_arrive, q_i, qd_i, tilt_rad, prediction.position(t_arrive), "time_optimal"),
                 )
+                break  # one in time per intercept time (the seeds are alternatives, not extra catches)
+            previous = here
+        if in_space:
+            worst_reason = FailureReason.PERCEPTION_LATENCY
     if best is None:
         if worst_reason == FailureReason.PERCEPTION_LATENCY:
             return NoCatch(
                 FailureReason.PERCEPTION_LATENCY,
-                f"every intercept in the catch zone needs more than {speed_fraction_max:.0%} of rated joint "
+                f"every intercept within reach needs more than {speed_fraction_max:.0%} of rated joint "
                 f"speed from the state at t = {t_now_s:.3f} s",
             )
         return NoCatch(
             FailureReason.WORKSPACE_BOUNDARY, "no intercept on the predicted path has an IK solution in the limits"
         )
     return best
+
+
+def _times_in_reach(prediction: BallPrediction, base_m, t_from_s: float, t_to_s: float):
+    """(t_i, ball point (world), palm axis facing the ball) every
+    CONE_SEARCH_STEP_S while the ball is within CONE_SEARCH_REACH_M of the
+    shoulder, until it falls below CONE_SEARCH_MIN_HEIGHT_M over the base."""
+    shoulder = np.asarray(base_m, float) + np.array([0.0, 0.0, SHOULDER_HEIGHT_M])
+    for t_i in np.arange(t_from_s, t_to_s, CONE_SEARCH_STEP_S):
+        p_world, v_ball = prediction.position(t_i), prediction.velocity(t_i)
+        if p_world[2] < base_m[2] + CONE_SEARCH_MIN_HEIGHT_M and v_ball[2] < 0:
+            return  # below the catch height, falling
+        if np.linalg.norm(p_world - shoulder) <= CONE_SEARCH_REACH_M:
+            yield float(t_i), p_world, -v_ball / np.linalg.norm(v_ball)
+
+
+def _cone_configurations(p_base, facing, cone_rad, seeds, q_nominal, v_hand_mps):
+    """(q_i, q̇_i) from each distinct seed (lazily): the cone IK's answer and
+    the catch velocity, where that is within rated speed (the ball is then
+    within reach in space, moving with the hand as the catch requires)."""
+    for seed in _distinct(seeds):
+        q_i = solve_cone_ik(p_base, facing, cone_rad, seed, q_nominal)
+        if q_i is None:
+            continue
+        qd_i = min_norm_joint_velocity(q_i, v_hand_mps)
+        if np.all(np.abs(qd_i) <= VELOCITY_LIMIT_RADPS):
+            yield q_i, qd_i
+
+
+def reach_margin_s(prediction: BallPrediction, q_from_rad, t_from_s: float, base_m, catch, horizon_s: float = 2.0):
+    """The largest (t_i − t_from) − reach over the intercepts in reach of the
+    predicted path (the cone search of `plan_catch`, one seed chain from
+    q_from at rest), reach the time-optimal motion's duration within
+    `catch.speed_fraction_max` of rated speed; −inf where no configuration
+    reaches the ball. ≥ 0: catchable from q_from in time."""
+    cone_rad = np.deg2rad(cone_half_angle_deg(catch.approach_tilts_deg))
+    q_from = np.asarray(q_from_rad, float)
+    best, previous = -np.inf, None
+    for t_i, p_world, facing in _times_in_reach(prediction, base_m, t_from_s, t_from_s + horizon_s):
+        here = None
+        for q_i, qd_i in _cone_configurations(
+            p_world - np.asarray(base_m, float), facing, cone_rad, [previous, q_from], q_from,
+            catch.ee_velocity_fraction * prediction.velocity(t_i),
+        ):
+            here = q_i
+            if np.any(np.abs(qd_i) > catch.speed_fraction_max * VELOCITY_LIMIT_RADPS):
+                break
+            reach = ruckig_segment.intercept_reach_s(q_from, np.zeros(7), q_i, qd_i, catch.speed_fraction_max)
+            if reach is not None:
+                best = max(best, (t_i - t_from_s) - reach)
+            break
+        previous = here
+    return best
+
+
+def cone_half_angle_deg(approach_tilts_deg) -> float:
+    """The palm axes a catch may use about facing the ball: the widest of the
+    scenario's tilts, and no narrower than MIN_CONE_HALF_ANGLE_DEG."""
+    return max([MIN_CONE_HALF_ANGLE_DEG] + [abs(float(t)) for t in approach_tilts_deg])
+
+
+def _distinct(seeds) -> list[np.ndarray]:
+    out: list[np.ndarray] = []
+    for q in seeds:
+        if q is not None and all(np.max(np.abs(np.asarray(q) - o)) > 1e-6 for o in out):
+            out.append(np.asarray(q, float))
+    return out
+
+
+def _better(best, best_score, scored):
+    """The lower-scoring of the best so far and a new (score, plan)."""
+    score, plan = scored
+    return (plan, score) if score < best_score else (best, best_score)
 
 
 def plan_catch_for(catch, prediction: BallPrediction, **kwargs) -> CatchPlan | NoCatch:

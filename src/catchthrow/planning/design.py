@@ -37,6 +37,8 @@ from catchthrow.planning.throw import LEVEL3_PLANNERS, throw_speed_ratio_fn
 
 DESIGN_VERSION = 5
 DESIGN_SAMPLES = 24  # design launches besides the nominal one
+# Ready postures tried: the nominal launch's and the first design launches'.
+READY_CANDIDATES = 8
 # The fixed release suits a design catch state when its throw needs at most
 # this share of rated joint speed (headroom for the measured catch state).
 DESIGN_RATIO_TARGET = 0.95
@@ -151,7 +153,10 @@ def _prediction_from_launch(launch) -> BallPrediction:
 
 
 def _design_catch_states(scenario, q_ready, launches, throw_speed_ratio) -> list:
-    """The catch states the grasp selector would plan for these launches."""
+    """The catch states the grasp selector would plan for these launches
+    with its Hermite catch motion (the time-optimal rescue of a launch at
+    the edge of reach, `planning.catch`, is not what a release is designed
+    around: those catch states are thrown from the library, or not)."""
     base = scenario.base_position_m()
     rng = seeds.rng("design_selector", scenario.catch.selector_seed, 0)
     states = []
@@ -166,10 +171,42 @@ def _design_catch_states(scenario, q_ready, launches, throw_speed_ratio) -> list
             rng=rng,
             q_ready_rad=q_ready,
             throw_speed_ratio=throw_speed_ratio,
+            rescue=False,
         )
-        if isinstance(plan, catch_planner.CatchPlan):
+        if isinstance(plan, catch_planner.CatchPlan) and plan.motion == "hermite":
             states.append((plan.q_intercept_rad, plan.qd_intercept_radps))
     return states or [(q_ready, np.zeros(7))]
+
+
+def ready_posture_scores(scenario: Scenario, launches) -> tuple[list[np.ndarray], list[int]]:
+    """The candidate ready postures (the rule of `planning.catch.ready_posture`
+    applied to each of the first READY_CANDIDATES launches' paths, the
+    nominal one first) and, for each, how many of the launches it can catch
+    in time from rest at the first prediction (`planning.catch.reach_margin_s`
+    ≥ 0). When the nominal one catches every launch, it is the only candidate
+    (none can do better)."""
+    base = scenario.base_position_m()
+    predictions = [_prediction_from_launch(launch) for launch in launches]
+    t_first = scenario.perception.delay_s
+    candidates, scores = [], []
+    for p in predictions[:READY_CANDIDATES]:
+        q = catch_planner.ready_posture(p, base, scenario.catch.ready_shoulder_distance_m)
+        candidates.append(q)
+        scores.append(sum(
+            catch_planner.reach_margin_s(other, q, t_first, base, scenario.catch) >= 0.0 for other in predictions
+        ))
+        if scores[0] == len(predictions):
+            break
+    return candidates, scores
+
+
+def choose_ready_posture(scenario: Scenario, launches) -> np.ndarray:
+    """Where the arm waits, from the scenario's whole launch distribution: of
+    the candidates of `ready_posture_scores`, the one that can catch the most
+    design launches in time; the nominal path's wherever it ties."""
+    candidates, scores = ready_posture_scores(scenario, launches)
+    best = max(range(len(candidates)), key=lambda k: (scores[k], -k))
+    return candidates[best]
 
 
 def compute_design(scenario: Scenario) -> ThrowDesign:
@@ -177,9 +214,8 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
     make; then again for the catches the throw-aware selector makes with the
     first design (the catches the trials will actually see)."""
     base = scenario.base_position_m()
-    q_ready = catch_planner.ready_posture(
-        _prediction_from_launch(nominal_launch(scenario)), base, scenario.catch.ready_shoulder_distance_m
-    )
+    launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(DESIGN_SAMPLES)]
+    q_ready = choose_ready_posture(scenario, launches)
     design = ThrowDesign(q_ready_rad=q_ready, fixed_release=None, catch_states=[])
     # A target no release state reaches within the allowed joint speed (e.g.
     # `paper_floor`): say so at once instead of failing every multistart of
@@ -187,7 +223,6 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
     reachable, _ = min_speed_release(base, scenario.landing_aim_m(), seed=scenario.random_seed)
     if reachable is None or reachable.speed_fraction > scenario.throw.release_speed_fraction_max:
         return design
-    launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(DESIGN_SAMPLES)]
     for _ in range(2):
         # The fixed release is the uct design; sequential throws to the same state.
         states = _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, design, "uct"))

@@ -108,12 +108,7 @@ def to_rest(q_r, qd_r) -> Trajectory:
     return _solve(inp)
 
 
-def to_intercept(q_now, qd_now, q_i, qd_i, duration_s: float, speed_fraction: float) -> Trajectory | None:
-    """The catch motion's time-optimal alternative: jerk-limited from
-    (q_now, q̇_now, 0) to (q_i, q̇_i, 0) in exactly `duration_s`, within
-    `speed_fraction` of rated speed and the throw's acceleration and jerk
-    bounds; None when it needs longer, Ruckig has none, or it leaves the
-    rated position limits."""
+def _to_intercept_input(q_now, qd_now, q_i, qd_i, speed_fraction: float) -> InputParameter:
     inp = InputParameter(NUM_JOINTS)
     inp.current_position, inp.current_velocity = list(q_now), list(qd_now)
     inp.current_acceleration = [0.0] * NUM_JOINTS
@@ -122,15 +117,55 @@ def to_intercept(q_now, qd_now, q_i, qd_i, duration_s: float, speed_fraction: fl
     inp.max_velocity = list(speed_fraction * VELOCITY_LIMIT_RADPS)
     inp.max_acceleration = list(THROW_ACCELERATION_LIMIT_RADPS2)
     inp.max_jerk = list(THROW_JERK_LIMIT_RADPS3)
-    inp.minimum_duration = float(duration_s)
+    return inp
+
+
+def _solve_within_limits(inp: InputParameter) -> Trajectory | None:
     traj = Trajectory(NUM_JOINTS)
     try:
         result = Ruckig(NUM_JOINTS).calculate(inp, traj)
     except RuckigError:
         return None
-    if result not in (Result.Working, Result.Finished) or abs(traj.duration - duration_s) > _INTERCEPT_TIME_TOLERANCE_S:
+    if result not in (Result.Working, Result.Finished):
         return None
     return traj if within_position_limits(traj) else None
+
+
+def to_intercept(q_now, qd_now, q_i, qd_i, duration_s: float, speed_fraction: float) -> Trajectory | None:
+    """The catch motion's time-optimal alternative: jerk-limited from
+    (q_now, q̇_now, 0) to (q_i, q̇_i, 0) in exactly `duration_s`, within
+    `speed_fraction` of rated speed and the throw's acceleration and jerk
+    bounds; None when it needs longer, Ruckig has none, or it leaves the
+    rated position limits."""
+    inp = _to_intercept_input(q_now, qd_now, q_i, qd_i, speed_fraction)
+    inp.minimum_duration = float(duration_s)
+    traj = _solve_within_limits(inp)
+    if traj is None or abs(traj.duration - duration_s) > _INTERCEPT_TIME_TOLERANCE_S:
+        return None
+    return traj
+
+
+def intercept_reach_s(q_now, qd_now, q_i, qd_i, speed_fraction: float) -> float | None:
+    """The shortest duration of `to_intercept` (None: none within the limits)."""
+    traj = _solve_within_limits(_to_intercept_input(q_now, qd_now, q_i, qd_i, speed_fraction))
+    return None if traj is None else float(traj.duration)
+
+
+def stop_from(q, qd) -> Trajectory | None:
+    """The fastest jerk-limited stop from (q, q̇, 0) (Ruckig's velocity
+    interface, the throw's acceleration and jerk bounds, rated speed), or
+    None when it leaves the rated position limits: a state the arm cannot
+    brake from without passing a limit is not one it may be in."""
+    inp = InputParameter(NUM_JOINTS)
+    inp.control_interface = ControlInterface.Velocity
+    inp.current_position, inp.current_velocity = list(q), list(qd)
+    inp.current_acceleration = [0.0] * NUM_JOINTS
+    inp.target_velocity = [0.0] * NUM_JOINTS
+    inp.target_acceleration = [0.0] * NUM_JOINTS
+    inp.max_velocity = list(VELOCITY_LIMIT_RADPS)
+    inp.max_acceleration = list(THROW_ACCELERATION_LIMIT_RADPS2)
+    inp.max_jerk = list(THROW_JERK_LIMIT_RADPS3)
+    return _solve_within_limits(inp)
 
 
 # `to_intercept` arrives this close to the asked time (or it is refused).

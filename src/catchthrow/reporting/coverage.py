@@ -58,6 +58,8 @@ def label_mismatch(row: dict) -> str | None:
         return f"workspace_boundary, but the oracle has an intercept ({row['oracle']})"
     if reason == "perception_latency" and row["oracle"] == "no_intercept":
         return "perception_latency, but the oracle has no intercept at all"
+    if reason == "perception_latency" and row["oracle"] == "catchable":
+        return "perception_latency, but the oracle reaches an intercept in time after the first prediction"
     return None
 
 

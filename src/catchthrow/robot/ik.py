@@ -113,3 +113,95 @@ def min_norm_joint_velocity(q_rad: np.ndarray, v_point_mps: np.ndarray, omega_we
     Hinv_JvT = np.linalg.solve(H, Jv.T)
     lam = np.linalg.solve(Jv @ Hinv_JvT, v_point_mps)
     return W @ (Hinv_JvT @ lam)
+
+
+def solve_cone_ik(
+    p_target_base_m: np.ndarray,
+    facing: np.ndarray,
+    cone_half_angle_rad: float,
+    q_seed_rad: np.ndarray,
+    q_nominal_rad: np.ndarray,
+    *,
+    position_tolerance_m: float = 1e-3,
+    max_iterations: int = 60,
+) -> np.ndarray | None:
+    """The configuration nearest to q_nominal (rated-speed weighted: the
+    joints' travel times) with the ball point p_GB at p_target and the palm
+    axis (gripper +y) within `cone_half_angle_rad` of `facing`, inside the
+    rated position limits less IK_MARGIN_RAD; None when the solve finds none.
+
+    scipy's SLSQP from q_seed: the position as an equality constraint, the
+    cone as one inequality (y · facing ≥ cos of the half angle), both with
+    the analytic gradients of `kinematics.gripper_pose_point_and_jacobian`.
+    The axis is the freedom `solve_catch_ik` fixes; the catch planner's
+    time-optimal search uses it where its tilts reach no intercept in time.
+    """
+    from scipy.optimize import minimize
+
+    p_target = np.asarray(p_target_base_m, float)
+    f = np.asarray(facing, float) / np.linalg.norm(facing)
+    q_nominal = np.asarray(q_nominal_rad, float)
+    w = 1.0 / VELOCITY_LIMIT_RADPS**2
+    cos_cone = float(np.cos(cone_half_angle_rad))
+    lim = POSITION_LIMIT_RAD - IK_MARGIN_RAD
+    cache: dict = {}
+
+    def fk(q):
+        key = q.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = kinematics.gripper_pose_point_and_jacobian(q)
+        return cache[key]
+
+    def position(q):
+        return fk(q)[1] - p_target
+
+    def position_jacobian(q):
+        return fk(q)[2][3:]
+
+    def cone(q):
+        return np.array([fk(q)[0][:3, 1] @ f - cos_cone])
+
+    def cone_jacobian(q):
+        X, _, J = fk(q)
+        # d(y·f)/dq_j = f · (ω_j × y) = ω_j · (y × f)
+        return (kinematics.cross3(X[:3, 1], f) @ J[:3])[None, :]
+
+    result = minimize(
+        lambda q: float(np.sum(w * (q - q_nominal) ** 2)),
+        np.clip(np.asarray(q_seed_rad, float), -lim, lim),
+        jac=lambda q: 2.0 * w * (q - q_nominal),
+        method="SLSQP",
+        bounds=list(zip(-lim, lim, strict=True)),
+        constraints=[
+            {"type": "eq", "fun": position, "jac": position_jacobian},
+            {"type": "ineq", "fun": cone, "jac": cone_jacobian},
+        ],
+        options={"maxiter": max_iterations, "ftol": 1e-9},
+    )
+    q = result.x
+    if np.linalg.norm(position(q)) > position_tolerance_m or cone(q)[0] < -1e-6 or np.any(np.abs(q) > lim + 1e-9):
+        return None
+    return q
+
+
+def branch_seeds(q_ready, p_base_m) -> list[np.ndarray]:
+    """IK starts covering the arm's branches near a ball point: the ready
+    posture, turned towards the point (joint 1), and each with the wrist
+    flipped (q5 + π, −q6, q7 + π) and the shoulder flipped (q1 + π, −q2,
+    q3 + π); a start outside the limits is clipped by the solve."""
+    q_ready = np.asarray(q_ready, float)
+    turned = q_ready.copy()
+    turned[0] = float(np.arctan2(p_base_m[1], p_base_m[0]))
+    out = [q_ready, turned]
+    for q in (q_ready, turned):
+        wrist = q.copy()
+        wrist[4], wrist[5], wrist[6] = _wrap(q[4] + np.pi), -q[5], _wrap(q[6] + np.pi)
+        shoulder = q.copy()
+        shoulder[0], shoulder[1], shoulder[2] = _wrap(q[0] + np.pi), -q[1], _wrap(q[2] + np.pi)
+        out += [wrist, shoulder]
+    return out
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)

@@ -23,13 +23,11 @@ from pathlib import Path
 
 from catchthrow.config import Scenario
 from catchthrow.config.launcher import launch_from_values
+from catchthrow.planning.catch import cone_half_angle_deg as catch_cone_half_angle_deg
 
 # Coverage seeds: disjoint from trial (300-449), design (10000+), catch-design
 # sweep (20000+) and library (30000+) seeds.
 COVERAGE_SEED_OFFSET = 40_000
-# The oracle's cone of palm axes about facing the ball: the catch planner's
-# widest tilt (`catch.approach_tilts_deg`), and no narrower than this.
-MIN_CONE_HALF_ANGLE_DEG = 5.0
 
 
 @dataclass(frozen=True)
@@ -68,7 +66,9 @@ def height_scenario(base: Scenario, grid: CoverageGrid, muzzle_height_m: float) 
 
 
 def cone_half_angle_deg(scenario: Scenario) -> float:
-    return max([MIN_CONE_HALF_ANGLE_DEG] + [abs(float(t)) for t in scenario.catch.approach_tilts_deg])
+    """The oracle's cone of palm axes about facing the ball: the catch
+    planner's (`planning.catch.cone_half_angle_deg`)."""
+    return catch_cone_half_angle_deg(scenario.catch.approach_tilts_deg)
 
 
 @dataclass(frozen=True)

@@ -127,6 +127,7 @@ class PerceptionRecord:
     intercept_prediction_error_m: float | None = None
     frame_wall_ms_p50: float | None = None
     catch_approach_tilt_deg: float | None = None
+    catch_motion: str | None = None  # "hermite" or "time_optimal" (planning.catch)
 
     def to_json_dict(self) -> dict:
         return {
@@ -137,6 +138,7 @@ class PerceptionRecord:
             "intercept_prediction_error_m": self.intercept_prediction_error_m,
             "perception_frame_wall_ms_p50": self.frame_wall_ms_p50,
             "catch_approach_tilt_deg": self.catch_approach_tilt_deg,
+            "catch_motion": self.catch_motion,
         }
 
 

@@ -107,6 +107,7 @@ def perception_metrics(scenario: Scenario, handles, root_context, fsm: FsmState,
     plan = fsm.catch_plan
     if plan is not None:
         out["catch_approach_tilt_deg"] = float(plan.approach_tilt_deg)
+        out["catch_motion"] = plan.motion
         true_p = ballistics.position_at(launch.position_m, launch.velocity_mps, plan.t_intercept_s)
         out["intercept_prediction_error_m"] = float(np.linalg.norm(np.asarray(plan.p_intercept_m) - true_p))
     predictor = handles.predictor

@@ -79,6 +79,9 @@ class GraspSelector(LeafSystem):
         else:
             q_now, qd_now = self._q_ready, np.zeros(7)
         rng = seeds.rng("grasp_selector", self._cfg.selector_seed, self._trial_seed, s.calls)
+        # The time-optimal rescue for a first plan, and to re-plan one: a
+        # Hermite plan in hand is kept when its re-plan finds none, as before.
+        rescue = not isinstance(plan, CatchPlan) or plan.motion == "time_optimal"
         new = plan_catch_for(
             self._cfg,
             prediction,
@@ -90,6 +93,7 @@ class GraspSelector(LeafSystem):
             q_ready_rad=self._q_ready,
             throw_speed_ratio=self._throw_speed_ratio,
             throw_state_delay_s=self._confirmation_delay_s,
+            rescue=rescue,
         )
         if isinstance(new, NoCatch) and isinstance(plan, CatchPlan):
             new = plan  # keep the plan we have rather than give up

@@ -1,0 +1,125 @@
+"""The catch planner at the edge of reach: the cone IK, the time-optimal
+rescue motion, the ready posture from the launch distribution, and failure
+labels that agree with the catchability oracle."""
+
+import numpy as np
+import pytest
+
+from catchthrow.config import load_scenario
+from catchthrow.config.launcher import draw_launch, launch_from_values, nominal_launch
+from catchthrow.oracle.catchability import catchability
+from catchthrow.planning import catch as catch_planner
+from catchthrow.planning import design as design_module
+from catchthrow.planning import ruckig_segment
+from catchthrow.planning.design import load_design
+from catchthrow.planning.failure import FailureReason
+from catchthrow.robot import kinematics
+from catchthrow.robot.ik import solve_cone_ik
+from catchthrow.robot.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
+from catchthrow.runner.coverage import cone_half_angle_deg
+from catchthrow.sim.trial import run_trial
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(scenario_name="default", scenario_text="perception: {mode: ground_truth}")
+
+
+@pytest.fixture(scope="module")
+def design(scenario):
+    return load_design(scenario)
+
+
+def test_cone_ik_puts_the_ball_point_on_the_ball_with_the_palm_in_the_cone(design):
+    q_ready = design.q_ready_rad
+    p_target = kinematics.point_position(q_ready) + np.array([0.10, -0.15, 0.05])
+    facing = np.array([1.0, 0.3, -0.2]) / np.linalg.norm([1.0, 0.3, -0.2])
+    cone = np.deg2rad(20.0)
+    q = solve_cone_ik(p_target, facing, cone, q_ready, q_ready)
+    assert q is not None
+    assert np.linalg.norm(kinematics.point_position(q) - p_target) < 1e-3
+    axis = kinematics.gripper_pose(q)[:3, 1]
+    assert axis @ facing >= np.cos(cone) - 1e-6
+    assert np.all(np.abs(q) <= POSITION_LIMIT_RAD)
+    # A point 2 m from the shoulder has no configuration.
+    assert solve_cone_ik(np.array([2.0, 0.0, 0.4]), facing, cone, q_ready, q_ready) is None
+
+
+def test_the_time_optimal_catch_motion_arrives_on_time_and_stops_within_the_limits(design):
+    q_ready = design.q_ready_rad
+    q_i = q_ready + np.array([0.4, -0.2, 0.1, 0.3, -0.2, 0.2, 0.0])
+    qd_i = 0.3 * VELOCITY_LIMIT_RADPS * np.array([1, -1, 0, 1, 0, -1, 0])
+    traj, t_arrive = catch_planner.time_optimal_catch_motion(0.1, q_ready, np.zeros(7), 0.7, q_i, qd_i, 0.95)
+    assert t_arrive == pytest.approx(0.7, abs=1e-6)
+    np.testing.assert_allclose(traj.position(t_arrive), q_i, atol=1e-7)
+    np.testing.assert_allclose(traj.velocity(t_arrive), qd_i, atol=1e-7)
+    np.testing.assert_allclose(traj.velocity(traj.end_time_s), 0.0, atol=1e-7)
+    assert not traj.exact_limit_violations(POSITION_LIMIT_RAD, 0.95 * VELOCITY_LIMIT_RADPS)
+    # Too little time: none.
+    assert catch_planner.time_optimal_catch_motion(0.1, q_ready, np.zeros(7), 0.2, q_i, qd_i, 0.95) is None
+
+
+def test_a_state_the_arm_cannot_brake_from_inside_its_limits_is_refused():
+    q = np.zeros(7)
+    q[3] = POSITION_LIMIT_RAD[3] - 0.01
+    qd = np.zeros(7)
+    assert ruckig_segment.stop_from(q, qd) is not None
+    qd[3] = 0.9 * VELOCITY_LIMIT_RADPS[3]  # towards the limit 0.01 rad away
+    assert ruckig_segment.stop_from(q, qd) is None
+    assert ruckig_segment.stop_from(q, -qd) is not None
+
+
+def test_the_default_launcher_keeps_its_nominal_ready_posture(scenario):
+    launches = [nominal_launch(scenario)] + [draw_launch(scenario, 10_000 + k) for k in range(design_module.DESIGN_SAMPLES)]
+    candidates, scores = design_module.ready_posture_scores(scenario, launches)
+    # From the nominal path's posture every design launch is catchable in time: no other is tried.
+    assert scores == [len(launches)]
+
+
+@pytest.mark.slow
+def test_a_wide_launcher_waits_where_more_of_its_launches_are_catchable(scenario):
+    from catchthrow.runner.coverage import CoverageGrid, height_scenario
+
+    wide = height_scenario(scenario, CoverageGrid(), 1.0)
+    launches = [nominal_launch(wide)] + [draw_launch(wide, 10_000 + k) for k in range(design_module.DESIGN_SAMPLES)]
+    candidates, scores = design_module.ready_posture_scores(wide, launches)
+    chosen = design_module.choose_ready_posture(wide, launches)
+    k = next(i for i, q in enumerate(candidates) if np.array_equal(q, chosen))
+    assert scores[k] == max(scores) > scores[0]
+
+
+# (speed, elevation, azimuth) with the default scenario's muzzle, and what the
+# oracle says of each (checked by the test itself).
+FIXED_LAUNCHES = [
+    (6.3, 23.5, 9.0),  # the default launcher's middle: catchable
+    (7.5, 30.0, 15.0),  # over the robot: no intercept
+    (7.5, 15.0, 0.0),  # within reach, too fast to get there in time
+    (5.5, 15.0, 0.0),  # short, reached only late
+]
+EXPECTED_LABEL = {"no_intercept": FailureReason.WORKSPACE_BOUNDARY.value, "too_late": FailureReason.PERCEPTION_LATENCY.value}
+
+
+@pytest.mark.parametrize("speed, elevation, azimuth", FIXED_LAUNCHES)
+def test_the_planners_label_matches_the_oracle(scenario, design, speed, elevation, azimuth):
+    launch = launch_from_values(scenario, speed, elevation, azimuth)
+    record = run_trial(scenario, 7, launch=launch).record
+    answer = catchability(
+        launch.position_m, launch.velocity_mps, base_m=scenario.base_position_m(), q_ready_rad=design.q_ready_rad,
+        t_first_prediction_s=record["perception_t_usable_prediction_s"],
+        ee_velocity_fraction=scenario.catch.ee_velocity_fraction, cone_half_angle_deg=cone_half_angle_deg(scenario),
+    )
+    if answer.catchable:
+        assert record["caught"], record["failure"]
+    else:
+        assert not record["caught"]
+        assert record["failure"]["reason"] == EXPECTED_LABEL[answer.reason], (answer.reason, record["failure"])
+
+
+def test_a_launch_only_the_time_optimal_motion_reaches_in_time_is_caught(scenario, design):
+    """Fast and off-centre: no cubic catch motion is within rated speed in
+    time; the time-optimal one is, and the ball is caught."""
+    launch = launch_from_values(scenario, 7.0, 24.0, 9.0)
+    record = run_trial(scenario, 7, launch=launch).record
+    assert record["caught"], record["failure"]
+    assert record["catch_motion"] == "time_optimal"
+    assert record["max_joint_speed_ratio"] <= 1.0
