@@ -31,7 +31,7 @@ SIMULATED_KEYS = [
     "phase_durations_s", "cycle_time_s", "c1_joint_velocity_jump", "peak_ee_accel_mps2", "gamma",
     "max_joint_speed_ratio", "max_torque_ratio", "peak_grip_force_n", "trace_path", "perception_frames_seen",
     "perception_frames_detected", "perception_t_first_detection_s", "perception_t_usable_prediction_s",
-    "intercept_prediction_error_m", "perception_frame_wall_ms_p50", "catch_approach_tilt_deg", "wall_time_s",
+    "intercept_prediction_error_m", "perception_frame_wall_ms_p50", "catch_approach_tilt_deg", "catch_motion", "wall_time_s",
 ]
 RELEASE_KEYS = ["t_r_s", "q_r", "qd_r", "p_r_m", "v0_planned_mps", "ball_velocity_mps"]
 

@@ -135,7 +135,8 @@ def test_a_prediction_that_comes_too_late_is_perception_latency(scenario, design
     # Known only just before the ball leaves the zone: no time left to plan.
     late = _plan_first_catch(scenario, design, zone[-1] - 0.5 * scenario.catch.min_lead_s)
     assert isinstance(late, NoCatch) and late.reason == "perception_latency"
-    assert "before the earliest reachable intercept" in late.message
+    # The time-optimal rescue searched every intercept still within reach.
+    assert "every intercept within reach" in late.message
     # Known in time, but the arm faces away (joint 1 turned by 2 rad): it
     # cannot swing round before the ball has gone, at rated speed.
     away = design.q_ready_rad.copy()

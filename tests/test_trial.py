@@ -128,8 +128,10 @@ def test_same_seed_same_record(default_scenario, trial_ok):
     [
         (301, "camera", None),
         (304, "camera", None),
-        # Seen too late by the camera to reach any intercept in time.
-        (365, "camera", FailureReason.PERCEPTION_LATENCY),
+        # Seen late by the camera: no cubic catch motion reaches an intercept
+        # in time, the time-optimal one does (planning.catch's rescue), and the
+        # catch state is then too far from q_r to throw from.
+        (365, "camera", FailureReason.CONFIG_MISMATCH),
         # Seen in time, caught, but its catch state is too far from q_r to throw from.
         (329, "ground_truth", FailureReason.CONFIG_MISMATCH),
         (329, "camera", FailureReason.CONFIG_MISMATCH),

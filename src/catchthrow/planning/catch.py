@@ -225,7 +225,7 @@ def plan_catch(
     tilts_rad = np.deg2rad(np.asarray(approach_tilts_deg, float))
     prev_q = [np.asarray(q_ready_rad, float)] * len(tilts_rad)  # warm start per tilt
     shoulder_m = np.array([0.0, 0.0, SHOULDER_HEIGHT_M])
-    late = []  # (t_i, q_i, q̇_i, tilt, ball point): in reach, but no Hermite motion within the limits in time
+    late = []  # (t_i, q_i, q̇_i, tilt): in reach, but no Hermite motion within the limits in time
 
     def _scored(traj, t_i, q_i, qd_i, tilt_rad, p_world, motion):
         """(score, plan) of a catch motion within the limits."""
@@ -277,7 +277,7 @@ def plan_catch(
             violations = traj.limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS)
             if violations:
                 worst_reason = FailureReason.PERCEPTION_LATENCY  # reachable in space, not in time
-                late.append((float(t_i), ik.q_rad, qd_i, float(tilt_rad), p_world))
+                late.append((float(t_i), ik.q_rad, qd_i, float(tilt_rad)))
                 continue
             best, best_score = _better(
                 best, best_score, _scored(traj, t_i, ik.q_rad, qd_i, tilt_rad, p_world, "hermite"),
@@ -285,7 +285,7 @@ def plan_catch(
     if best is None and rescue:
         # Reachable in space but not in time by a Hermite motion: the
         # time-optimal one, at the same intercepts.
-        for t_i, q_i, qd_i, tilt_rad, p_world in late:
+        for t_i, q_i, qd_i, tilt_rad in late:
             motion = time_optimal_catch_motion(t_now_s, q_now_rad, qd_now_radps, t_i, q_i, qd_i, speed_fraction_max)
             if motion is None:
                 continue
