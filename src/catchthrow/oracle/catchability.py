@@ -43,7 +43,6 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.solvers import Solve
-from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 
 from catchthrow.planning import ballistics, ruckig_segment
 from catchthrow.planning.catch import SHOULDER_HEIGHT_M
@@ -51,8 +50,6 @@ from catchthrow.robot import kinematics, models
 from catchthrow.robot.ik import branch_seeds, min_norm_joint_velocity
 from catchthrow.robot.limits import (
     POSITION_LIMIT_RAD,
-    THROW_ACCELERATION_LIMIT_RADPS2,
-    THROW_JERK_LIMIT_RADPS3,
     VELOCITY_LIMIT_RADPS,
 )
 
@@ -157,27 +154,10 @@ def _reach_model(base_height_m: float) -> _ReachModel:
 def reach_time_s(q_from, q_to, qd_to) -> float | None:
     """Time-optimal, jerk-limited motion from rest at q_from to (q_to, q̇_to, 0)
     within rated speed (Ruckig; acceleration and jerk as the throws'); None when Ruckig has none
-    or its path leaves the rated position limits."""
-    inp = InputParameter(kinematics.NUM_JOINTS)
-    inp.current_position = list(np.asarray(q_from, float))
-    inp.current_velocity = [0.0] * kinematics.NUM_JOINTS
-    inp.current_acceleration = [0.0] * kinematics.NUM_JOINTS
-    inp.target_position = list(np.asarray(q_to, float))
-    inp.target_velocity = list(np.asarray(qd_to, float))
-    inp.target_acceleration = [0.0] * kinematics.NUM_JOINTS
-    inp.max_velocity = list(VELOCITY_LIMIT_RADPS)
-    inp.max_acceleration = list(THROW_ACCELERATION_LIMIT_RADPS2)
-    inp.max_jerk = list(THROW_JERK_LIMIT_RADPS3)
-    traj = Trajectory(kinematics.NUM_JOINTS)
-    try:
-        result = Ruckig(kinematics.NUM_JOINTS).calculate(inp, traj)
-    except RuckigError:
-        return None
-    if result not in (Result.Working, Result.Finished):
-        return None
-    if not ruckig_segment.within_position_limits(traj, tolerance_rad=1e-9):
-        return None
-    return float(traj.duration)
+    or its path leaves the rated position limits (`ruckig_segment.intercept_reach_s` at rated speed)."""
+    return ruckig_segment.intercept_reach_s(
+        q_from, np.zeros(kinematics.NUM_JOINTS), q_to, qd_to, 1.0, tolerance_rad=1e-9,
+    )
 
 
 def ball_path(p0_m, v0_mps):

@@ -140,15 +140,19 @@ def time_optimal_catch_motion(t_now, q_now, qd_now, t_i, q_i, qd_i, speed_fracti
     Ruckig's jerk-limited motion arriving at t_i exactly
     (ruckig_segment.to_intercept), then the fastest jerk-limited stop
     (ruckig_segment.stop_from) as its follow-through. (trajectory, arrival
-    time), or None when it cannot arrive by t_i or cannot stop within the
-    position limits."""
+    time), or None when it cannot arrive by t_i, cannot stop within the
+    position limits, or leaves the rated positions or `speed_fraction` of
+    rated speed anywhere (the exact check of the whole motion)."""
     first = ruckig_segment.to_intercept(q_now, qd_now, q_i, qd_i, t_i - t_now, speed_fraction)
     if first is None:
         return None
     stop = ruckig_segment.stop_from(q_i, qd_i)
     if stop is None:
         return None
-    return ruckig_segment.chain(t_now, [first, stop]), t_now + first.duration
+    traj = ruckig_segment.chain(t_now, [first, stop])
+    if traj.exact_limit_violations(POSITION_LIMIT_RAD, speed_fraction * VELOCITY_LIMIT_RADPS):
+        return None
+    return traj, t_now + first.duration
 
 
 def tilted_axis(approach: np.ndarray, toward: np.ndarray, tilt_rad: float) -> np.ndarray | None:
@@ -290,8 +294,6 @@ def plan_catch(
             if motion is None:
                 continue
             traj, t_arrive = motion
-            if traj.exact_limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS):
-                continue
             best, best_score = _better(
                 best, best_score, _scored(traj, t_arrive, q_i, qd_i, tilt_rad, prediction.position(t_arrive), "time_optimal"),
             )
@@ -314,8 +316,6 @@ def plan_catch(
                 if motion is None:
                     continue
                 traj, t_arrive = motion
-                if traj.exact_limit_violations(POSITION_LIMIT_RAD, speed_fraction_max * VELOCITY_LIMIT_RADPS):
-                    continue
                 axis = kinematics.gripper_pose(q_i)[:3, 1]
                 tilt_rad = float(np.arccos(np.clip(axis @ facing, -1.0, 1.0)))
                 best, best_score = _better(

@@ -299,7 +299,20 @@ class _PiecewisePolynomial:
         return float(np.max(np.abs(v) / np.asarray(velocity_limit_radps)))
 
 
-class CubicHermiteTrajectory(_PiecewisePolynomial):
+class _HermiteKnots(_PiecewisePolynomial):
+    """A piecewise Hermite given by its knots (subclasses: `_coefficients`)."""
+
+    @classmethod
+    def from_knot_arrays(cls, t, q, qd):
+        """The same trajectory from knot arrays already of the right shapes
+        and dtype (t (N,) increasing, q and q̇ (N, J)): no conversion or
+        validation (the transition's hot path builds its knots itself)."""
+        traj = cls.__new__(cls)
+        _PiecewisePolynomial.__init__(traj, times_s=t, coefficients=cls._coefficients(t, q, qd))
+        return traj
+
+
+class CubicHermiteTrajectory(_HermiteKnots):
     """Piecewise cubic Hermite of eqs. (3)–(9): C¹, interpolates q and q̇ at knots."""
 
     def __init__(self, times_s, positions_rad, velocities_radps):
@@ -318,15 +331,6 @@ class CubicHermiteTrajectory(_PiecewisePolynomial):
         c[:, 3] = (2 * (q0 - q1) / dt + v0 + v1) / dt**2
         return c
 
-    @classmethod
-    def from_knot_arrays(cls, t, q, qd):
-        """The same trajectory from knot arrays already of the right shapes
-        and dtype (t (N,) increasing, q and q̇ (N, J)): no conversion or
-        validation (the transition's hot path builds its knots itself)."""
-        traj = cls.__new__(cls)
-        _PiecewisePolynomial.__init__(traj, times_s=t, coefficients=cls._coefficients(t, q, qd))
-        return traj
-
 
 def hermite_basis(s):
     """The cubic Hermite basis of eqs. (6)–(9): (h00, h10, h01, h11)."""
@@ -339,7 +343,7 @@ def hermite_basis(s):
     )
 
 
-class QuinticHermiteTrajectory(_PiecewisePolynomial):
+class QuinticHermiteTrajectory(_HermiteKnots):
     """Piecewise quintic Hermite: C², interpolates q, q̇ and q̈ at knots.
 
     Knot accelerations default to zero, which makes the acceleration
@@ -365,9 +369,6 @@ class QuinticHermiteTrajectory(_PiecewisePolynomial):
         c[:, 4] = (-30 * h + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T**2) / (2 * T**4)
         c[:, 5] = (12 * h - 6 * (v1 + v0) * T + (a1 - a0) * T**2) / (2 * T**5)
         return c
-
-    from_knot_arrays = classmethod(CubicHermiteTrajectory.from_knot_arrays.__func__)
-
 
 class PiecewisePolynomialTrajectory(_PiecewisePolynomial):
     """Any piecewise polynomial in the shared representation (the sum of two

@@ -55,8 +55,9 @@ class RuckigTrajectory(_PiecewisePolynomial):
 CONTROL_PERIOD_S = 0.001
 
 
-def _limits(inp: InputParameter) -> None:
-    inp.max_velocity = list(THROW_SPEED_FRACTION * VELOCITY_LIMIT_RADPS)
+def _limits(inp: InputParameter, speed_fraction: float = THROW_SPEED_FRACTION) -> None:
+    """`speed_fraction` of rated speed, the throw's acceleration and jerk bounds."""
+    inp.max_velocity = list(speed_fraction * VELOCITY_LIMIT_RADPS)
     inp.max_acceleration = list(THROW_ACCELERATION_LIMIT_RADPS2)
     inp.max_jerk = list(THROW_JERK_LIMIT_RADPS3)
 
@@ -98,14 +99,20 @@ def to_release(q_c, qd_c, qdd_c, q_r, qd_r) -> Trajectory:
 
 def to_rest(q_r, qd_r) -> Trajectory:
     """From (q_r, q̇_r, 0) to zero velocity and acceleration, as fast as allowed."""
+    inp = _stop_input(q_r, qd_r)
+    _limits(inp)
+    return _solve(inp)
+
+
+def _stop_input(q, qd) -> InputParameter:
+    """Ruckig's velocity interface from (q, q̇, 0) to zero velocity and acceleration (limits unset)."""
     inp = InputParameter(NUM_JOINTS)
     inp.control_interface = ControlInterface.Velocity
-    inp.current_position, inp.current_velocity = list(q_r), list(qd_r)
+    inp.current_position, inp.current_velocity = list(q), list(qd)
     inp.current_acceleration = [0.0] * NUM_JOINTS
     inp.target_velocity = [0.0] * NUM_JOINTS
     inp.target_acceleration = [0.0] * NUM_JOINTS
-    _limits(inp)
-    return _solve(inp)
+    return inp
 
 
 def _to_intercept_input(q_now, qd_now, q_i, qd_i, speed_fraction: float) -> InputParameter:
@@ -114,13 +121,13 @@ def _to_intercept_input(q_now, qd_now, q_i, qd_i, speed_fraction: float) -> Inpu
     inp.current_acceleration = [0.0] * NUM_JOINTS
     inp.target_position, inp.target_velocity = list(q_i), list(qd_i)
     inp.target_acceleration = [0.0] * NUM_JOINTS
-    inp.max_velocity = list(speed_fraction * VELOCITY_LIMIT_RADPS)
-    inp.max_acceleration = list(THROW_ACCELERATION_LIMIT_RADPS2)
-    inp.max_jerk = list(THROW_JERK_LIMIT_RADPS3)
+    _limits(inp, speed_fraction)
     return inp
 
 
-def _solve_within_limits(inp: InputParameter) -> Trajectory | None:
+def _solve_within_limits(inp: InputParameter, tolerance_rad: float = 0.0) -> Trajectory | None:
+    """Ruckig's trajectory (continuous durations), or None when it has none
+    or its position extremes leave the rated limits (by more than tolerance_rad)."""
     traj = Trajectory(NUM_JOINTS)
     try:
         result = Ruckig(NUM_JOINTS).calculate(inp, traj)
@@ -128,7 +135,7 @@ def _solve_within_limits(inp: InputParameter) -> Trajectory | None:
         return None
     if result not in (Result.Working, Result.Finished):
         return None
-    return traj if within_position_limits(traj) else None
+    return traj if within_position_limits(traj, tolerance_rad) else None
 
 
 def to_intercept(q_now, qd_now, q_i, qd_i, duration_s: float, speed_fraction: float) -> Trajectory | None:
@@ -145,9 +152,9 @@ def to_intercept(q_now, qd_now, q_i, qd_i, duration_s: float, speed_fraction: fl
     return traj
 
 
-def intercept_reach_s(q_now, qd_now, q_i, qd_i, speed_fraction: float) -> float | None:
+def intercept_reach_s(q_now, qd_now, q_i, qd_i, speed_fraction: float, tolerance_rad: float = 0.0) -> float | None:
     """The shortest duration of `to_intercept` (None: none within the limits)."""
-    traj = _solve_within_limits(_to_intercept_input(q_now, qd_now, q_i, qd_i, speed_fraction))
+    traj = _solve_within_limits(_to_intercept_input(q_now, qd_now, q_i, qd_i, speed_fraction), tolerance_rad)
     return None if traj is None else float(traj.duration)
 
 
@@ -156,15 +163,8 @@ def stop_from(q, qd) -> Trajectory | None:
     interface, the throw's acceleration and jerk bounds, rated speed), or
     None when it leaves the rated position limits: a state the arm cannot
     brake from without passing a limit is not one it may be in."""
-    inp = InputParameter(NUM_JOINTS)
-    inp.control_interface = ControlInterface.Velocity
-    inp.current_position, inp.current_velocity = list(q), list(qd)
-    inp.current_acceleration = [0.0] * NUM_JOINTS
-    inp.target_velocity = [0.0] * NUM_JOINTS
-    inp.target_acceleration = [0.0] * NUM_JOINTS
-    inp.max_velocity = list(VELOCITY_LIMIT_RADPS)
-    inp.max_acceleration = list(THROW_ACCELERATION_LIMIT_RADPS2)
-    inp.max_jerk = list(THROW_JERK_LIMIT_RADPS3)
+    inp = _stop_input(q, qd)
+    _limits(inp, 1.0)
     return _solve_within_limits(inp)
 
 
