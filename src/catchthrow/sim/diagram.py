@@ -116,6 +116,7 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
             trial_seed=trial_seed,
             throw_speed_ratio=throw_speed_ratio_fn(scenario, design),
             confirmation_delay_s=DYNAMIC_CONFIRMATION_DELAY_S if scenario.simulation.fidelity == "dynamic" else 0.0,
+            step_s=dt,
         ),
     )
     builder.Connect(predictor.GetOutputPort("prediction"), selector.GetInputPort("prediction"))

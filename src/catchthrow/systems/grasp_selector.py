@@ -1,8 +1,9 @@
 """Grasp selector: picks the intercept on the predicted ball path and the
 catch motion to it (seeded; paper §4A: seed 300).
 
-Re-plans every `replan_period_s` while the prediction moves the intercept by
-more than a few millimetres, from the current planned arm state (so the
+Plans first as soon as a prediction exists (checked every `step_s`, the
+simulation step), then re-plans every `replan_period_s` while the
+prediction moves the intercept by more than a few millimetres, from the current planned arm state (so the
 reference stays C¹), and stops re-planning `commit_before_intercept_s` before
 the intercept. Output `catch_plan`: a `CatchPlan`, a `NoCatch` (with its
 reason) or None before the first prediction.
@@ -39,7 +40,7 @@ class SelectorState:
 class GraspSelector(LeafSystem):
     def __init__(
         self, *, catch: Catch, base_m, q_ready_rad, trial_seed: int, throw_speed_ratio=None,
-        confirmation_delay_s: float = 0.0,
+        confirmation_delay_s: float = 0.0, step_s: float | None = None,
     ):
         """`throw_speed_ratio(q_c, q̇_c)`: the peak joint-speed ratio of the
         throw the planner would build from that catch state (None: ignore
@@ -47,7 +48,8 @@ class GraspSelector(LeafSystem):
         long after the intercept the grasp is confirmed (0 for eq. 1's
         proximity trigger; the dynamic fidelity confirms when the fingers
         stall on the ball), so the throw is judged from the state it will
-        start from."""
+        start from. `step_s`: how often to look for the first prediction
+        (None: only on the re-plan ticks)."""
         super().__init__()
         self._throw_speed_ratio = throw_speed_ratio
         self._confirmation_delay_s = float(confirmation_delay_s)
@@ -58,7 +60,21 @@ class GraspSelector(LeafSystem):
         self._prediction = self.DeclareAbstractInputPort("prediction", AbstractValue.Make(None))
         self._state = self.DeclareAbstractState(AbstractValue.Make(SelectorState()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(catch.replan_period_s, 0.0, self._update)
+        if step_s is not None and step_s < catch.replan_period_s:
+            # The first plan as soon as a prediction exists, not at the next
+            # re-plan tick (up to replan_period_s later: at the edge of reach
+            # those milliseconds decide the catch).
+            self.DeclarePeriodicUnrestrictedUpdateEvent(step_s, 0.0, self._first_plan)
         self.DeclareAbstractOutputPort("catch_plan", lambda: AbstractValue.Make(None), self._calc_plan)
+
+    def _first_plan(self, context, state):
+        """The first plan, between re-plan ticks (on a tick `_update` makes it)."""
+        if context.get_abstract_state(self._state).get_value().plan is not None:
+            return
+        ticks = context.get_time() / self._cfg.replan_period_s
+        if abs(ticks - round(ticks)) < 1e-6:
+            return
+        self._update(context, state)
 
     def _update(self, context, state):
         s: SelectorState = context.get_abstract_state(self._state).get_value()
