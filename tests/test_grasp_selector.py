@@ -13,7 +13,7 @@ from pydrake.systems.analysis import Simulator
 
 from catchthrow.config import with_overrides
 from catchthrow.config.launcher import nominal_launch
-from catchthrow.planning.catch import CatchPlan, plan_catch_for, ready_posture
+from catchthrow.planning.catch import CatchPlan, NoCatch, plan_catch_for, ready_posture
 from catchthrow.planning.prediction import BallPrediction
 from catchthrow.systems.grasp_selector import REPLAN_SHIFT_M, GraspSelector
 
@@ -32,8 +32,10 @@ def q_ready(scenario, nominal):
     return ready_posture(nominal, scenario.base_position_m(), scenario.catch.ready_shoulder_distance_m)
 
 
-def _selector(scenario, q_ready):
-    sel = GraspSelector(catch=scenario.catch, base_m=scenario.base_position_m(), q_ready_rad=q_ready, trial_seed=SEED)
+def _selector(scenario, q_ready, **kwargs):
+    sel = GraspSelector(
+        catch=scenario.catch, base_m=scenario.base_position_m(), q_ready_rad=q_ready, trial_seed=SEED, **kwargs
+    )
     sim = Simulator(sel)
     return sel, sim, sim.get_mutable_context()
 
@@ -57,6 +59,65 @@ def test_no_plan_before_a_prediction_then_one_at_the_first_update(scenario, q_re
     assert isinstance(plan, CatchPlan)
     assert plan.t_plan_s == pytest.approx(3 * scenario.catch.replan_period_s)
     assert sel.selector_state(ctx).calls == 1
+
+
+def test_with_a_step_the_first_plan_is_made_at_the_first_prediction_not_the_next_tick(scenario, q_ready, nominal):
+    period = scenario.catch.replan_period_s
+    sel, sim, ctx = _selector(scenario, q_ready, step_s=0.001)
+    sel.GetInputPort("prediction").FixValue(ctx, None)
+    sim.AdvanceTo(2.2 * period)
+    assert _plan(sel, ctx) is None
+    sel.GetInputPort("prediction").FixValue(ctx, nominal)
+    sim.AdvanceTo(2.2 * period + 0.0015)
+    plan = _plan(sel, ctx)
+    assert isinstance(plan, CatchPlan)
+    assert plan.t_plan_s == pytest.approx(2.2 * period + 0.001, abs=1e-9)  # the next step, not 3 × period
+    assert sel.selector_state(ctx).calls == 1
+    # Then only on the re-plan ticks (the prediction is unchanged: no re-plan).
+    sim.AdvanceTo(4.5 * period)
+    assert _plan(sel, ctx) is plan and sel.selector_state(ctx).calls == 1
+
+
+def _over_the_robot(scenario, nominal) -> BallPrediction:
+    """The nominal path 2 m higher: it passes over the arm, never in reach."""
+    return _moved(nominal, [0.0, 0.0, 2.0])
+
+
+def test_a_no_catch_is_final_at_once_without_retries(scenario, q_ready, nominal):
+    sel, sim, ctx = _selector(scenario, q_ready)
+    sel.GetInputPort("prediction").FixValue(ctx, _over_the_robot(scenario, nominal))
+    sim.AdvanceTo(0.001)
+    plan = _plan(sel, ctx)
+    assert isinstance(plan, NoCatch) and plan.reason.value == "workspace_boundary"
+    sim.AdvanceTo(4 * scenario.catch.replan_period_s + 0.001)
+    assert _plan(sel, ctx) is plan and sel.selector_state(ctx).calls == 1
+
+
+def test_with_retries_a_no_catch_waits_for_the_next_frames_until_the_ball_has_passed(scenario, q_ready, nominal):
+    period = scenario.catch.replan_period_s
+    sel, sim, ctx = _selector(scenario, q_ready, retry_after_no_catch=True)
+    over = _over_the_robot(scenario, nominal)
+    sel.GetInputPort("prediction").FixValue(ctx, over)
+    sim.AdvanceTo(0.001)
+    assert _plan(sel, ctx) is None  # no plan yet: the arm holds its posture
+    assert isinstance(sel.selector_state(ctx).pending, NoCatch)
+    sim.AdvanceTo(3 * period + 0.001)
+    assert _plan(sel, ctx) is None and sel.selector_state(ctx).calls == 4  # planned again on each tick
+    # A later frame shows the true path: caught.
+    sel.GetInputPort("prediction").FixValue(ctx, nominal)
+    sim.AdvanceTo(4 * period + 0.001)
+    assert isinstance(_plan(sel, ctx), CatchPlan)
+    # A path that stays out of reach: final once the ball is past its
+    # closest approach to the shoulder (about 0.6 s into the flight).
+    sel, sim, ctx = _selector(scenario, q_ready, retry_after_no_catch=True)
+    sel.GetInputPort("prediction").FixValue(ctx, over)
+    sim.AdvanceTo(1.2)
+    final = _plan(sel, ctx)
+    assert isinstance(final, NoCatch) and final.reason.value == "workspace_boundary"
+    calls = sel.selector_state(ctx).calls
+    assert 10 < calls < 1.2 / period
+    sim.AdvanceTo(1.3)
+    assert sel.selector_state(ctx).calls == calls
 
 
 def test_a_moved_prediction_is_replanned_after_the_period_from_the_planned_arm_state(scenario, q_ready, nominal):

@@ -60,6 +60,44 @@ def _flight():
     return p0, v0
 
 
+def _visible_cap(centre, eye, radius, n=120, seed=0):
+    """n points on the half of a sphere facing the camera ((3, n))."""
+    rng = np.random.default_rng(seed)
+    toward = (np.asarray(eye, float) - centre) / np.linalg.norm(np.asarray(eye, float) - centre)
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d[d @ toward < 0] *= -1.0
+    return (centre + radius * d).T
+
+
+def test_a_stray_background_point_is_dropped_before_the_fit(scenario):
+    # A ball-coloured pixel at the silhouette with the floor's depth (seen in
+    # coverage seed 40028 at muzzle height 0.8 m: 1 of 122 points, 6 m away).
+    eye, r = np.asarray(scenario.perception.camera_position_m, float), scenario.ball.radius_m
+    centre = np.array([3.2, 0.1, 0.97])
+    cap = _visible_cap(centre, eye, r)
+    stray = np.array([[5.92], [5.50], [0.0]])
+    points = np.hstack([cap, stray])
+    kept = perception.without_stray_points(points, r)
+    assert kept.shape[1] == cap.shape[1]
+    np.testing.assert_array_equal(kept, cap)
+    assert np.linalg.norm(perception.fit_sphere_center(kept, eye, r) - centre) < 1e-6
+    # Fitted with the stray point, the centre is not the ball's (or refused).
+    with_stray = perception.fit_sphere_center(points, eye, r)
+    assert with_stray is None or np.linalg.norm(with_stray - centre) > 5e-3
+
+
+def test_a_fit_that_leaves_its_points_is_refused(scenario):
+    # Points on a flat patch the size of the ball: no sphere of radius r
+    # fits them well, and Gauss-Newton drifts along the ray; a centre more
+    # than r from the points' centroid is impossible for points on the ball.
+    eye, r = np.asarray(scenario.perception.camera_position_m, float), scenario.ball.radius_m
+    rng = np.random.default_rng(1)
+    u, v = rng.uniform(-0.5, 0.5, size=(2, 200))
+    patch = np.array([3.0, 0.0, 1.0])[:, None] + np.stack([np.zeros(200), u, v])
+    assert perception.fit_sphere_center(patch, eye, r) is None
+
+
 def test_estimator_converges_on_a_noisy_flight():
     p0, v0 = _flight()
     rng = np.random.default_rng(7)

@@ -7,6 +7,8 @@ point cloud). Units: metres, seconds, world frame.
 - `segment_ball`: the tennis ball is the only saturated yellow-green surface
   in the scene (hue 50–95°, saturation ≥ 0.45, value ≥ 0.25); the iiwa's
   orange (hue ≈ 24°) and the grey floor, pedestal and gripper are not.
+- `without_stray_points`: drops ball-coloured pixels whose depth is that of
+  the background (at the silhouette): everything over 2r from the median.
 - `fit_sphere_center`: a camera sees only the cap of the sphere facing it; the
   centroid of its points lies ≈ 2r/3 in front of the centre. Start there,
   then refine by Gauss–Newton on Σ (‖p_i − c‖ − r)² with r known.
@@ -68,8 +70,24 @@ def segment_ball(xyz_m: np.ndarray, rgb_u8: np.ndarray) -> np.ndarray:
     return mask
 
 
-def fit_sphere_center(points_m: np.ndarray, camera_position_m, radius_m: float, iterations: int = 8) -> np.ndarray:
-    """Centre of a sphere of known radius from points on its visible cap ((3, N))."""
+def without_stray_points(points_m: np.ndarray, radius_m: float) -> np.ndarray:
+    """The points ((3, N)) within 2r of their per-axis median: a pixel at the
+    ball's silhouette can carry the ball's colour and the depth of what lies
+    behind it (measured: one such point on the floor, metres from the ball,
+    sent the fit there). A ball's points all lie within 2r of each other,
+    and the median is not moved by a few strays."""
+    p = np.asarray(points_m, float)
+    median = np.median(p, axis=1)
+    return p[:, np.linalg.norm(p - median[:, None], axis=0) <= 2.0 * radius_m]
+
+
+def fit_sphere_center(points_m: np.ndarray, camera_position_m, radius_m: float, iterations: int = 8) -> np.ndarray | None:
+    """Centre of a sphere of known radius from points on its visible cap ((3, N)).
+
+    Gauss-Newton from the cap's centroid pushed 2/3 r away from the camera.
+    Points on a sphere have their centroid within r of its centre; a fit
+    that ends farther (few points on a nearly flat cap can send it metres
+    away along the ray) is refused: None, no measurement from this frame."""
     p = np.asarray(points_m, float)
     centroid = p.mean(axis=1)
     ray = centroid - np.asarray(camera_position_m, float)
@@ -84,6 +102,8 @@ def fit_sphere_center(points_m: np.ndarray, camera_position_m, radius_m: float, 
         c = c + step
         if np.linalg.norm(step) < 1e-7:
             break
+    if not np.all(np.isfinite(c)) or np.linalg.norm(c - centroid) > radius_m:
+        return None
     return c
 
 

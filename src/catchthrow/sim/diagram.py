@@ -117,6 +117,7 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
             throw_speed_ratio=throw_speed_ratio_fn(scenario, design),
             confirmation_delay_s=DYNAMIC_CONFIRMATION_DELAY_S if scenario.simulation.fidelity == "dynamic" else 0.0,
             step_s=dt,
+            retry_after_no_catch=P.mode == "camera",
         ),
     )
     builder.Connect(predictor.GetOutputPort("prediction"), selector.GetInputPort("prediction"))

@@ -104,6 +104,7 @@ class CameraBallTracker(LeafSystem):
         mask = perception.segment_ball(xyz, rgb)
         s = replace(s, frames_seen=s.frames_seen + 1)
         n = int(mask.sum())
+        centre = None
         if n >= perception.MIN_BALL_POINTS:
             pts = xyz[:, mask].astype(float)
             sigma_d = self._cfg.depth_noise_std_m
@@ -112,7 +113,11 @@ class CameraBallTracker(LeafSystem):
                 rays = pts - self._eye[:, None]
                 rays /= np.linalg.norm(rays, axis=0)
                 pts = pts + rays * rng.normal(0.0, sigma_d, size=n)
-            centre = perception.fit_sphere_center(pts, self._eye, self._r)
+            pts = perception.without_stray_points(pts, self._r)
+            n = pts.shape[1]
+            if n >= perception.MIN_BALL_POINTS:
+                centre = perception.fit_sphere_center(pts, self._eye, self._r)  # None: the fit was refused
+        if centre is not None:
             sigma = max(MIN_MEASUREMENT_SIGMA_M, 2.0 * sigma_d / np.sqrt(n))
             s = replace(
                 s,

@@ -3,10 +3,17 @@ catch motion to it (seeded; paper §4A: seed 300).
 
 Plans first as soon as a prediction exists (checked every `step_s`, the
 simulation step), then re-plans every `replan_period_s` while the
-prediction moves the intercept by more than a few millimetres, from the current planned arm state (so the
-reference stays C¹), and stops re-planning `commit_before_intercept_s` before
-the intercept. Output `catch_plan`: a `CatchPlan`, a `NoCatch` (with its
-reason) or None before the first prediction.
+prediction moves the intercept by more than a few millimetres, from the
+current planned arm state (so the reference stays C¹), and stops
+re-planning `commit_before_intercept_s` before the intercept. Output
+`catch_plan`: a `CatchPlan`, a `NoCatch` (with its reason) or None before
+the first plan.
+
+With `retry_after_no_catch` (a prediction that improves as frames arrive:
+the camera's), a plan that finds no catch is provisional: the selector
+plans again on each re-plan tick until one is found or the predicted path
+has left the catch zone. Until then the output stays None (no plan yet: the
+arm holds its posture); only then is the last `NoCatch` published.
 """
 
 from __future__ import annotations
@@ -19,15 +26,21 @@ from pydrake.systems.framework import LeafSystem
 
 from catchthrow import seeds
 from catchthrow.config import Catch
-from catchthrow.planning.catch import CatchPlan, NoCatch, plan_catch_for
+from catchthrow.planning.catch import SHOULDER_HEIGHT_M, CatchPlan, NoCatch, plan_catch_for
 
 REPLAN_SHIFT_M = 0.005
+# How far ahead a provisional NoCatch looks for the ball's closest approach
+# (plan_catch's own horizon).
+_APPROACH_HORIZON_S = 2.0
 
 
 @dataclass(frozen=True)
 class SelectorState:
     plan: CatchPlan | NoCatch | None = None
     calls: int = 0
+    # retry_after_no_catch: the last NoCatch while the path is still to come
+    # (not published; `plan` stays None).
+    pending: NoCatch | None = None
 
     def __deepcopy__(self, memo):
         # Immutable by construction (frozen, replaced on change, arrays never
@@ -40,7 +53,7 @@ class SelectorState:
 class GraspSelector(LeafSystem):
     def __init__(
         self, *, catch: Catch, base_m, q_ready_rad, trial_seed: int, throw_speed_ratio=None,
-        confirmation_delay_s: float = 0.0, step_s: float | None = None,
+        confirmation_delay_s: float = 0.0, step_s: float | None = None, retry_after_no_catch: bool = False,
     ):
         """`throw_speed_ratio(q_c, q̇_c)`: the peak joint-speed ratio of the
         throw the planner would build from that catch state (None: ignore
@@ -51,6 +64,7 @@ class GraspSelector(LeafSystem):
         start from. `step_s`: how often to look for the first prediction
         (None: only on the re-plan ticks)."""
         super().__init__()
+        self._retry_after_no_catch = bool(retry_after_no_catch)
         self._throw_speed_ratio = throw_speed_ratio
         self._confirmation_delay_s = float(confirmation_delay_s)
         self._cfg = catch
@@ -69,8 +83,9 @@ class GraspSelector(LeafSystem):
 
     def _first_plan(self, context, state):
         """The first plan, between re-plan ticks (on a tick `_update` makes it)."""
-        if context.get_abstract_state(self._state).get_value().plan is not None:
-            return
+        s: SelectorState = context.get_abstract_state(self._state).get_value()
+        if s.plan is not None or s.pending is not None:
+            return  # planned, or planning again on the re-plan ticks
         ticks = context.get_time() / self._cfg.replan_period_s
         if abs(ticks - round(ticks)) < 1e-6:
             return
@@ -113,9 +128,22 @@ class GraspSelector(LeafSystem):
         )
         if isinstance(new, NoCatch) and isinstance(plan, CatchPlan):
             new = plan  # keep the plan we have rather than give up
+        elif isinstance(new, NoCatch) and self._retry_after_no_catch and self._approaching(prediction, t):
+            state.get_mutable_abstract_state(self._state).set_value(
+                SelectorState(plan=None, calls=s.calls + 1, pending=new)
+            )
+            return
         state.get_mutable_abstract_state(self._state).set_value(
             SelectorState(plan=new, calls=s.calls + 1)
         )
+
+    def _approaching(self, prediction, t: float) -> bool:
+        """Whether the predicted ball's closest approach to the shoulder is
+        still at least `min_lead_s` ahead."""
+        times = t + self._cfg.min_lead_s + np.linspace(0.0, _APPROACH_HORIZON_S, 201)
+        shoulder_m = self._base_m + np.array([0.0, 0.0, SHOULDER_HEIGHT_M])
+        distance = np.linalg.norm(prediction.position(times) - shoulder_m, axis=1)
+        return int(np.argmin(distance)) > 0
 
     def _calc_plan(self, context, output):
         output.set_value(context.get_abstract_state(self._state).get_value().plan)
