@@ -271,14 +271,20 @@ class _PiecewisePolynomial:
         Where a or q vanish the quotient is ±inf (clipped to the piece's
         ends) or NaN (no such point: every comparison with NaN is false).
         """
-        c = self.coefficients
-        K, _, J = c.shape
+        c, t = self.coefficients, self.times_s
         c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
+        # In place where it can be: the call is on the throw's hot path, and
+        # its cost is the number of array operations, not their size.
         a, b = 3.0 * c3, 2.0 * c2
-        q = np.sqrt(np.maximum(b * b - 4.0 * a * c1, 0.0))
-        q = -0.5 * (b + np.copysign(q, b))
-        T = np.diff(self.times_s)[:, None]  # (K, 1)
-        tau = np.empty((5, K, J))
+        q = b * b
+        q -= 4.0 * a * c1
+        np.maximum(q, 0.0, out=q)
+        np.sqrt(q, out=q)
+        np.copysign(q, b, out=q)
+        q += b
+        q *= -0.5
+        T = (t[1:] - t[:-1])[:, None]  # (K, 1)
+        tau = np.empty((5,) + c0.shape)
         tau[0] = 0.0
         tau[1] = T
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -287,11 +293,21 @@ class _PiecewisePolynomial:
             np.divide(-c2, a, out=tau[4])
         np.maximum(tau, 0.0, out=tau)
         np.minimum(tau, T, out=tau)  # NaN stays NaN
-        position = c0 + tau * (c1 + tau * (c2 + tau * c3))  # (5, K, J)
-        if np.any(np.abs(position) > np.asarray(position_limit_rad, float) + tolerance):
+        x = tau * c3  # |position| = |c0 + τ (c1 + τ (c2 + τ c3))|, (5, K, J)
+        x += c2
+        x *= tau
+        x += c1
+        x *= tau
+        x += c0
+        np.abs(x, out=x)
+        if (x > np.asarray(position_limit_rad, float) + tolerance).any():
             return False
-        velocity = c1 + tau * (b + tau * a)
-        return not np.any(np.abs(velocity) > np.asarray(velocity_limit_radps, float) + tolerance)
+        x = tau * a  # |velocity| = |c1 + τ (b + τ a)|
+        x += b
+        x *= tau
+        x += c1
+        np.abs(x, out=x)
+        return not (x > np.asarray(velocity_limit_radps, float) + tolerance).any()
 
     def peak_speed_ratio(self, velocity_limit_radps) -> float:
         """max_t max_j |q̇_j(t)| / limit_j."""

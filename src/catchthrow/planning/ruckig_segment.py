@@ -57,9 +57,25 @@ CONTROL_PERIOD_S = 0.001
 
 def _limits(inp: InputParameter, speed_fraction: float = THROW_SPEED_FRACTION) -> None:
     """`speed_fraction` of rated speed, the throw's acceleration and jerk bounds."""
-    inp.max_velocity = list(speed_fraction * VELOCITY_LIMIT_RADPS)
-    inp.max_acceleration = list(THROW_ACCELERATION_LIMIT_RADPS2)
-    inp.max_jerk = list(THROW_JERK_LIMIT_RADPS3)
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = _limit_lists(speed_fraction)
+
+
+@functools.lru_cache(maxsize=8)
+def _limit_lists(speed_fraction: float) -> tuple[list[float], list[float], list[float]]:
+    """The limits as the plain lists Ruckig's InputParameter takes (built
+    once per speed fraction: the throw's hot path sets them every call)."""
+    return (
+        list(speed_fraction * VELOCITY_LIMIT_RADPS),
+        list(THROW_ACCELERATION_LIMIT_RADPS2),
+        list(THROW_JERK_LIMIT_RADPS3),
+    )
+
+
+# Ruckig's offline `calculate` keeps no state between calls: one instance
+# serves every solve in this process (its construction allocates, on the
+# throw's hot path). Not for use from several threads at once.
+_DISCRETE_RUCKIG = Ruckig(NUM_JOINTS, CONTROL_PERIOD_S)
+_RUCKIG = Ruckig(NUM_JOINTS)
 
 
 def _solve(inp: InputParameter) -> Trajectory:
@@ -67,7 +83,7 @@ def _solve(inp: InputParameter) -> Trajectory:
     inp.duration_discretization = DurationDiscretization.Discrete
     traj = Trajectory(NUM_JOINTS)
     try:
-        result = Ruckig(NUM_JOINTS, CONTROL_PERIOD_S).calculate(inp, traj)
+        result = _DISCRETE_RUCKIG.calculate(inp, traj)
     except RuckigError as e:  # an input outside its limits
         raise RuckigUnsolved(str(e).strip()) from e
     if result not in (Result.Working, Result.Finished):
@@ -87,11 +103,16 @@ def within_position_limits(traj: Trajectory, tolerance_rad: float = 0.0) -> bool
 _POSITION_LIMITS = tuple(POSITION_LIMIT_RAD.tolist())
 
 
+def _floats(x) -> list[float]:
+    """A joint vector as plain floats (the same values as list(x), cheaper to hand to Ruckig)."""
+    return np.asarray(x, float).tolist()
+
+
 def to_release(q_c, qd_c, qdd_c, q_r, qd_r) -> Trajectory:
     """Time-optimal (q_c, q̇_c, q̈_c) → (q_r, q̇_r, 0) within the throw limits."""
     inp = InputParameter(NUM_JOINTS)
-    inp.current_position, inp.current_velocity, inp.current_acceleration = list(q_c), list(qd_c), list(qdd_c)
-    inp.target_position, inp.target_velocity = list(q_r), list(qd_r)
+    inp.current_position, inp.current_velocity, inp.current_acceleration = _floats(q_c), _floats(qd_c), _floats(qdd_c)
+    inp.target_position, inp.target_velocity = _floats(q_r), _floats(qd_r)
     inp.target_acceleration = [0.0] * NUM_JOINTS
     _limits(inp)
     return _solve(inp)
@@ -130,7 +151,7 @@ def _solve_within_limits(inp: InputParameter, tolerance_rad: float = 0.0) -> Tra
     or its position extremes leave the rated limits (by more than tolerance_rad)."""
     traj = Trajectory(NUM_JOINTS)
     try:
-        result = Ruckig(NUM_JOINTS).calculate(inp, traj)
+        result = _RUCKIG.calculate(inp, traj)
     except RuckigError:
         return None
     if result not in (Result.Working, Result.Finished):
@@ -183,7 +204,9 @@ def _breakpoints(traj: Trajectory) -> np.ndarray:
             start += pre.duration
         _extend_cumulative(points, start, profile.t)
     t = np.unique(np.clip(points, 0.0, traj.duration))
-    keep = np.concatenate([[True], np.diff(t) > _MIN_PIECE_S])
+    keep = np.empty(len(t), dtype=bool)
+    keep[0] = True
+    np.greater(t[1:] - t[:-1], _MIN_PIECE_S, out=keep[1:])
     t = t[keep]
     t[-1] = traj.duration
     return t
@@ -209,18 +232,32 @@ def _cubic_pieces(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     t = _breakpoints(traj)
     states = _states(traj, t)
     p, v, a = states[:, 0], states[:, 1], states[:, 2]
-    tau = np.diff(t)[:, None]
+    tau = (t[1:] - t[:-1])[:, None]
     c = np.empty((len(tau), 4, NUM_JOINTS))
-    c[:, 0], c[:, 1], c[:, 2] = p[:-1], v[:-1], a[:-1] / 2
-    c[:, 3] = (a[1:] - a[:-1]) / tau / 6  # the piece's constant jerk / 6
+    c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
+    c0[:], c1[:] = p[:-1], v[:-1]
+    np.divide(a[:-1], 2, out=c2)
+    np.subtract(a[1:], a[:-1], out=c3)
+    c3 /= tau
+    c3 /= 6  # the piece's constant jerk / 6
     # The conversion is exact if the breakpoints are right: each piece must
     # end where Ruckig says the trajectory is at its next breakpoint (a jerk
     # change inside a piece would leave its end position and velocity off).
-    end_p = c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3]))
-    end_v = c[:, 1] + tau * (2 * c[:, 2] + 3 * tau * c[:, 3])
+    end_p = tau * c3  # c0 + τ (c1 + τ (c2 + τ c3)), in place
+    end_p += c2
+    end_p *= tau
+    end_p += c1
+    end_p *= tau
+    end_p += c0
     end_p -= p[1:]
+    end_v = 3 * tau * c3  # c1 + τ (2 c2 + 3 τ c3)
+    end_v += 2 * c2
+    end_v *= tau
+    end_v += c1
     end_v -= v[1:]
-    if max(-end_p.min(), end_p.max(), -end_v.min(), end_v.max()) > _CONVERSION_TOLERANCE:
+    np.abs(end_p, out=end_p)
+    np.abs(end_v, out=end_v)
+    if max(end_p.max(), end_v.max()) > _CONVERSION_TOLERANCE:
         raise RuntimeError("Ruckig profile conversion failed: a joint's jerk is not constant between breakpoints")
     return t, c
 
