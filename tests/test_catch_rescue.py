@@ -116,10 +116,52 @@ def test_the_planners_label_matches_the_oracle(scenario, design, speed, elevatio
 
 
 def test_a_launch_only_the_time_optimal_motion_reaches_in_time_is_caught(scenario, design):
-    """Fast and off-centre: no cubic catch motion is within rated speed in
-    time; the time-optimal one is, and the ball is caught."""
-    launch = launch_from_values(scenario, 7.0, 24.0, 9.0)
+    """Fast and steep: no cubic catch motion is within 95 % of rated speed
+    in time from the first prediction; the time-optimal one is, and the ball
+    is caught."""
+    launch = launch_from_values(scenario, 7.0, 28.0, 6.0)
     record = run_trial(scenario, 7, launch=launch).record
     assert record["caught"], record["failure"]
     assert record["catch_motion"] == "time_optimal"
     assert record["max_joint_speed_ratio"] <= 1.0
+
+
+# Coverage muzzle height 1.0 m: the ready posture its design chose before
+# the rescue had its own speed cap, as a literal (the test needs no design).
+READY_AT_1M = [0.595108017572748, 0.10196274436830316, 0.29151429020347885, -1.579574084411578,
+               0.8586177948656805, -1.1455409426860386, 0.0]
+
+
+def test_the_rescue_may_use_rated_speed_where_the_cubic_margin_is_too_slow(scenario):
+    """Coverage cell (1.0 m, 7.0 m/s, 30°, 0°): the oracle reaches it at rated
+    speed with 24 ms to spare; at 95 % of rated speed nothing arrives in
+    time. The rescue's own cap (`catch.rescue_speed_fraction_max`, rated less
+    0.1 %) catches it, and its motion stays under that cap."""
+    from catchthrow.planning.prediction import BallPrediction
+    from catchthrow.runner.coverage import CoverageGrid, height_scenario
+
+    at_1m = height_scenario(scenario, CoverageGrid(), 1.0)
+    launch = launch_from_values(at_1m, 7.0, 30.0, 0.0)
+    prediction = BallPrediction(0.0, np.asarray(launch.position_m, float), np.asarray(launch.velocity_mps, float))
+    q_ready = np.array(READY_AT_1M)
+
+    def plan(**kwargs):
+        return catch_planner.plan_catch_for(
+            at_1m.catch, prediction, t_now_s=0.032, q_now_rad=q_ready, qd_now_radps=np.zeros(7),
+            base_m=at_1m.base_position_m(), rng=np.random.default_rng(0), q_ready_rad=q_ready, **kwargs,
+        )
+
+    at_margin = plan(rescue_speed_fraction_max=at_1m.catch.speed_fraction_max)
+    assert isinstance(at_margin, catch_planner.NoCatch)
+    assert at_margin.reason == FailureReason.PERCEPTION_LATENCY
+    rescued = plan()
+    assert isinstance(rescued, catch_planner.CatchPlan) and rescued.motion == "time_optimal"
+    cap = at_1m.catch.rescue_speed_fraction_max
+    assert 0.95 < rescued.trajectory.peak_speed_ratio(VELOCITY_LIMIT_RADPS) <= cap + 1e-9
+    assert not rescued.trajectory.exact_limit_violations(POSITION_LIMIT_RAD, cap * VELOCITY_LIMIT_RADPS)
+    answer = catchability(
+        launch.position_m, launch.velocity_mps, base_m=at_1m.base_position_m(), q_ready_rad=q_ready,
+        t_first_prediction_s=0.031, ee_velocity_fraction=at_1m.catch.ee_velocity_fraction,
+        cone_half_angle_deg=cone_half_angle_deg(at_1m),
+    )
+    assert answer.catchable

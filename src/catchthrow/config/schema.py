@@ -202,6 +202,13 @@ class Catch:
             intercept (the catch motion is then frozen).
         speed_fraction_max: largest fraction of rated joint speed a catch
             motion may use.
+        rescue_speed_fraction_max: the same for the time-optimal rescue, the
+            catch at the edge of reach tried only when no motion within
+            speed_fraction_max catches (its catch state and its motion).
+            Default: rated speed less 0.1 % (float rounding), the arm's
+            data-sheet limit, as the catchability oracle uses it. The
+            dynamic fidelity keeps speed_fraction_max for it (its
+            controller tracks the reference and can overshoot it).
         intercept_samples: candidate intercept times examined per plan.
         selector_seed: seed of the grasp selector (paper: 300).
         ready_shoulder_distance_m: the arm waits with the ball point where
@@ -241,6 +248,7 @@ class Catch:
     replan_period_s: float = bounded(0.025, 0.001, 1.0, "s")
     commit_before_intercept_s: float = bounded(0.15, 0.0, 1.0, "s")
     speed_fraction_max: float = bounded(0.95, 0.0, 1.0, low_open=True)
+    rescue_speed_fraction_max: float = bounded(0.999, 0.0, 1.0, low_open=True)
     intercept_samples: int = bounded(24, 2, 500)
     selector_seed: int = bounded(300, 0, MAX_SEED)
     ready_shoulder_distance_m: float = bounded(0.8, 0.3, 1.05, "m (inside the reach)")

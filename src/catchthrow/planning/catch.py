@@ -189,6 +189,7 @@ def plan_catch(
     approach_tilts_deg=(0.0,),
     throw_state_delay_s: float = 0.0,
     rescue: bool = True,
+    rescue_speed_fraction_max: float | None = None,
 ) -> CatchPlan | NoCatch:
     """Best reachable intercept from the current planned arm state.
 
@@ -211,12 +212,15 @@ def plan_catch(
     limits in time, the time-optimal motion (Ruckig, `time_optimal_catch_motion`)
     is tried at the same intercepts, and then at every intercept time within
     reach with the palm axis free in the cone of the tilts (`solve_cone_ik`):
-    the catch an arm can make at the edge of its reach. Its failure labels
+    the catch an arm can make at the edge of its reach, within
+    `rescue_speed_fraction_max` of rated speed (None: `speed_fraction_max`)
+    for the catch state and the motion. Its failure labels
     follow that search: `workspace_boundary` where no configuration reaches
     the ball on the predicted path, `perception_latency` where one does but
     none in time.
     """
     base_m = np.asarray(base_m, float)
+    rescue_speed = speed_fraction_max if rescue_speed_fraction_max is None else float(rescue_speed_fraction_max)
     in_zone = reachable_times(prediction, base_m, t_now_s, t_now_s + horizon_s)
     candidates = np.array([])
     if in_zone.size:
@@ -290,7 +294,7 @@ def plan_catch(
         # Reachable in space but not in time by a Hermite motion: the
         # time-optimal one, at the same intercepts.
         for t_i, q_i, qd_i, tilt_rad in late:
-            motion = time_optimal_catch_motion(t_now_s, q_now_rad, qd_now_radps, t_i, q_i, qd_i, speed_fraction_max)
+            motion = time_optimal_catch_motion(t_now_s, q_now_rad, qd_now_radps, t_i, q_i, qd_i, rescue_speed)
             if motion is None:
                 continue
             traj, t_arrive = motion
@@ -310,9 +314,9 @@ def plan_catch(
                 p_world - base_m, facing, cone_rad, seeds, q_now_rad, ee_velocity_fraction * prediction.velocity(t_i),
             ):
                 in_space, here = True, q_i
-                if np.any(np.abs(qd_i) > speed_fraction_max * VELOCITY_LIMIT_RADPS):
+                if np.any(np.abs(qd_i) > rescue_speed * VELOCITY_LIMIT_RADPS):
                     continue
-                motion = time_optimal_catch_motion(t_now_s, q_now_rad, qd_now_radps, t_i, q_i, qd_i, speed_fraction_max)
+                motion = time_optimal_catch_motion(t_now_s, q_now_rad, qd_now_radps, t_i, q_i, qd_i, rescue_speed)
                 if motion is None:
                     continue
                 traj, t_arrive = motion
@@ -330,7 +334,7 @@ def plan_catch(
         if worst_reason == FailureReason.PERCEPTION_LATENCY:
             return NoCatch(
                 FailureReason.PERCEPTION_LATENCY,
-                f"every intercept within reach needs more than {speed_fraction_max:.0%} of rated joint "
+                f"every intercept within reach needs more than {100 * (rescue_speed if rescue else speed_fraction_max):.3g}% of rated joint "
                 f"speed from the state at t = {t_now_s:.3f} s",
             )
         return NoCatch(
@@ -369,8 +373,9 @@ def reach_margin_s(prediction: BallPrediction, q_from_rad, t_from_s: float, base
     """The largest (t_i − t_from) − reach over the intercepts in reach of the
     predicted path (the cone search of `plan_catch`, one seed chain from
     q_from at rest), reach the time-optimal motion's duration within
-    `catch.speed_fraction_max` of rated speed; −inf where no configuration
-    reaches the ball. ≥ 0: catchable from q_from in time."""
+    `catch.rescue_speed_fraction_max` of rated speed (the rescue's); −inf
+    where no configuration reaches the ball. ≥ 0: catchable from q_from in
+    time."""
     cone_rad = np.deg2rad(cone_half_angle_deg(catch.approach_tilts_deg))
     q_from = np.asarray(q_from_rad, float)
     best, previous = -np.inf, None
@@ -381,9 +386,9 @@ def reach_margin_s(prediction: BallPrediction, q_from_rad, t_from_s: float, base
             catch.ee_velocity_fraction * prediction.velocity(t_i),
         ):
             here = q_i
-            if np.any(np.abs(qd_i) > catch.speed_fraction_max * VELOCITY_LIMIT_RADPS):
+            if np.any(np.abs(qd_i) > catch.rescue_speed_fraction_max * VELOCITY_LIMIT_RADPS):
                 break
-            reach = ruckig_segment.intercept_reach_s(q_from, np.zeros(7), q_i, qd_i, catch.speed_fraction_max)
+            reach = ruckig_segment.intercept_reach_s(q_from, np.zeros(7), q_i, qd_i, catch.rescue_speed_fraction_max)
             if reach is not None:
                 best = max(best, (t_i - t_from_s) - reach)
             break
@@ -412,7 +417,9 @@ def _better(best, best_score, scored):
 
 
 def plan_catch_for(catch, prediction: BallPrediction, **kwargs) -> CatchPlan | NoCatch:
-    """`plan_catch` with the scenario's `Catch` settings."""
+    """`plan_catch` with the scenario's `Catch` settings (a caller may pass
+    its own `rescue_speed_fraction_max`)."""
+    kwargs.setdefault("rescue_speed_fraction_max", catch.rescue_speed_fraction_max)
     return plan_catch(
         prediction,
         ee_velocity_fraction=catch.ee_velocity_fraction,

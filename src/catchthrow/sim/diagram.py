@@ -118,6 +118,12 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
             confirmation_delay_s=DYNAMIC_CONFIRMATION_DELAY_S if scenario.simulation.fidelity == "dynamic" else 0.0,
             step_s=dt,
             retry_after_no_catch=P.mode == "camera",
+            # The dynamic fidelity's controller tracks the reference and can
+            # overshoot it: its rescue keeps the Hermite catches' margin.
+            rescue_speed_fraction_max=(
+                min(scenario.catch.rescue_speed_fraction_max, scenario.catch.speed_fraction_max)
+                if scenario.simulation.fidelity == "dynamic" else None
+            ),
         ),
     )
     builder.Connect(predictor.GetOutputPort("prediction"), selector.GetInputPort("prediction"))

@@ -54,6 +54,7 @@ class GraspSelector(LeafSystem):
     def __init__(
         self, *, catch: Catch, base_m, q_ready_rad, trial_seed: int, throw_speed_ratio=None,
         confirmation_delay_s: float = 0.0, step_s: float | None = None, retry_after_no_catch: bool = False,
+        rescue_speed_fraction_max: float | None = None,
     ):
         """`throw_speed_ratio(q_c, q̇_c)`: the peak joint-speed ratio of the
         throw the planner would build from that catch state (None: ignore
@@ -62,9 +63,13 @@ class GraspSelector(LeafSystem):
         proximity trigger; the dynamic fidelity confirms when the fingers
         stall on the ball), so the throw is judged from the state it will
         start from. `step_s`: how often to look for the first prediction
-        (None: only on the re-plan ticks)."""
+        (None: only on the re-plan ticks). `rescue_speed_fraction_max`:
+        the rescue's speed cap (None: the scenario's)."""
         super().__init__()
         self._retry_after_no_catch = bool(retry_after_no_catch)
+        self._rescue_speed = {} if rescue_speed_fraction_max is None else {
+            "rescue_speed_fraction_max": float(rescue_speed_fraction_max)
+        }
         self._throw_speed_ratio = throw_speed_ratio
         self._confirmation_delay_s = float(confirmation_delay_s)
         self._cfg = catch
@@ -125,6 +130,7 @@ class GraspSelector(LeafSystem):
             throw_speed_ratio=self._throw_speed_ratio,
             throw_state_delay_s=self._confirmation_delay_s,
             rescue=rescue,
+            **self._rescue_speed,
         )
         if isinstance(new, NoCatch) and isinstance(plan, CatchPlan):
             new = plan  # keep the plan we have rather than give up
