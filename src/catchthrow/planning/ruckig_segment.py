@@ -203,7 +203,11 @@ def _breakpoints(traj: Trajectory) -> np.ndarray:
                 _extend_cumulative(points, start, pre.t)
             start += pre.duration
         _extend_cumulative(points, start, profile.t)
-    t = np.unique(np.clip(points, 0.0, traj.duration))
+    # Sorted, then each point more than _MIN_PIECE_S after the one before it
+    # (an exact repeat is 0 after it: no separate np.unique needed).
+    t = np.array(points)
+    np.clip(t, 0.0, traj.duration, out=t)
+    t.sort()
     keep = np.empty(len(t), dtype=bool)
     keep[0] = True
     np.greater(t[1:] - t[:-1], _MIN_PIECE_S, out=keep[1:])
