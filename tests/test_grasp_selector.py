@@ -101,23 +101,27 @@ def test_with_retries_a_no_catch_waits_for_the_next_frames_until_the_ball_has_pa
     sim.AdvanceTo(0.001)
     assert _plan(sel, ctx) is None  # no plan yet: the arm holds its posture
     assert isinstance(sel.selector_state(ctx).pending, NoCatch)
+    # The same path on the next ticks: not planned again.
     sim.AdvanceTo(3 * period + 0.001)
-    assert _plan(sel, ctx) is None and sel.selector_state(ctx).calls == 4  # planned again on each tick
+    assert _plan(sel, ctx) is None and sel.selector_state(ctx).calls == 1
+    # A newer frame moves the path (still out of reach): planned again.
+    sel.GetInputPort("prediction").FixValue(ctx, _moved(over, [0.0, 0.0, 0.05]))
+    sim.AdvanceTo(4 * period + 0.001)
+    assert _plan(sel, ctx) is None and sel.selector_state(ctx).calls == 2
     # A later frame shows the true path: caught.
     sel.GetInputPort("prediction").FixValue(ctx, nominal)
-    sim.AdvanceTo(4 * period + 0.001)
-    assert isinstance(_plan(sel, ctx), CatchPlan)
+    sim.AdvanceTo(5 * period + 0.001)
+    assert isinstance(_plan(sel, ctx), CatchPlan) and sel.selector_state(ctx).calls == 3
     # A path that stays out of reach: final once the ball is past its
     # closest approach to the shoulder (about 0.6 s into the flight).
     sel, sim, ctx = _selector(scenario, q_ready, retry_after_no_catch=True)
     sel.GetInputPort("prediction").FixValue(ctx, over)
+    sim.AdvanceTo(0.3)
+    assert _plan(sel, ctx) is None
     sim.AdvanceTo(1.2)
     final = _plan(sel, ctx)
     assert isinstance(final, NoCatch) and final.reason.value == "workspace_boundary"
-    calls = sel.selector_state(ctx).calls
-    assert 10 < calls < 1.2 / period
-    sim.AdvanceTo(1.3)
-    assert sel.selector_state(ctx).calls == calls
+    assert sel.selector_state(ctx).calls == 1
 
 
 def test_a_moved_prediction_is_replanned_after_the_period_from_the_planned_arm_state(scenario, q_ready, nominal):

@@ -10,10 +10,13 @@ re-planning `commit_before_intercept_s` before the intercept. Output
 the first plan.
 
 With `retry_after_no_catch` (a prediction that improves as frames arrive:
-the camera's), a plan that finds no catch is provisional: the selector
-plans again on each re-plan tick until one is found or the predicted path
-has left the catch zone. Until then the output stays None (no plan yet: the
-arm holds its posture); only then is the last `NoCatch` published.
+the camera's), a plan that finds no catch is provisional: on each re-plan
+tick where the predicted path has moved by REPLAN_SHIFT_M or more since the
+last try, the selector plans again, until a catch is found or the predicted
+ball has passed its closest approach to the shoulder (a first prediction
+from a few frames can put the whole path out of reach). Until then the
+output stays None (no plan yet: the arm holds its posture); only then is
+the last `NoCatch` published.
 """
 
 from __future__ import annotations
@@ -39,8 +42,9 @@ class SelectorState:
     plan: CatchPlan | NoCatch | None = None
     calls: int = 0
     # retry_after_no_catch: the last NoCatch while the path is still to come
-    # (not published; `plan` stays None).
+    # (not published; `plan` stays None), and the prediction it was made on.
     pending: NoCatch | None = None
+    pending_prediction: object = None
 
     def __deepcopy__(self, memo):
         # Immutable by construction (frozen, replaced on change, arrays never
@@ -113,6 +117,14 @@ class GraspSelector(LeafSystem):
                 return
             q_now, qd_now = plan.trajectory.position(t), plan.trajectory.velocity(t)
         else:
+            if s.pending is not None:  # a provisional NoCatch (retry_after_no_catch)
+                if not self._approaching(prediction, t):
+                    state.get_mutable_abstract_state(self._state).set_value(
+                        SelectorState(plan=s.pending, calls=s.calls)  # the ball has passed: final
+                    )
+                    return
+                if self._path_shift_m(prediction, s.pending_prediction, t) < REPLAN_SHIFT_M:
+                    return  # the same path as last time: the same answer
             q_now, qd_now = self._q_ready, np.zeros(7)
         rng = seeds.rng("grasp_selector", self._cfg.selector_seed, self._trial_seed, s.calls)
         # The time-optimal rescue for a first plan, and to re-plan one: a
@@ -136,7 +148,7 @@ class GraspSelector(LeafSystem):
             new = plan  # keep the plan we have rather than give up
         elif isinstance(new, NoCatch) and self._retry_after_no_catch and self._approaching(prediction, t):
             state.get_mutable_abstract_state(self._state).set_value(
-                SelectorState(plan=None, calls=s.calls + 1, pending=new)
+                SelectorState(plan=None, calls=s.calls + 1, pending=new, pending_prediction=prediction)
             )
             return
         state.get_mutable_abstract_state(self._state).set_value(
@@ -150,6 +162,12 @@ class GraspSelector(LeafSystem):
         shoulder_m = self._base_m + np.array([0.0, 0.0, SHOULDER_HEIGHT_M])
         distance = np.linalg.norm(prediction.position(times) - shoulder_m, axis=1)
         return int(np.argmin(distance)) > 0
+
+    def _path_shift_m(self, prediction, before, t: float) -> float:
+        """How far the predicted path has moved since `before`, over the
+        stretch a catch could be planned on (the next _APPROACH_HORIZON_S)."""
+        times = t + self._cfg.min_lead_s + np.linspace(0.0, _APPROACH_HORIZON_S, 41)
+        return float(np.max(np.linalg.norm(prediction.position(times) - before.position(times), axis=1)))
 
     def _calc_plan(self, context, output):
         output.set_value(context.get_abstract_state(self._state).get_value().plan)
