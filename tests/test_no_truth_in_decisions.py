@@ -26,7 +26,7 @@ from catchthrow.sim.trial import run_trial
 # seed streams of catchthrow.seeds; before them seed 334 did the same, and
 # the code that confirmed from the plant's true ball state recorded a success).
 NOISY_CAMERA = "perception: {mode: camera, depth_noise_std_m: 0.03}"
-MISSED_GRASP_SEED = 340
+MISSED_GRASP_SEED = 325  # 340 until the tracker dropped stray points (96275e6): caught there now
 
 
 # --- the wiring ---------------------------------------------------------------
