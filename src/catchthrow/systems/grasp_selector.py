@@ -109,6 +109,7 @@ class GraspSelector(LeafSystem):
         plan = s.plan
         if isinstance(plan, NoCatch):
             return
+        approaching = None  # the provisional NoCatch's test, when made below (True then)
         if isinstance(plan, CatchPlan):
             if t >= plan.t_intercept_s - self._cfg.commit_before_intercept_s:
                 return  # committed
@@ -118,7 +119,8 @@ class GraspSelector(LeafSystem):
             q_now, qd_now = plan.trajectory.position(t), plan.trajectory.velocity(t)
         else:
             if s.pending is not None:  # a provisional NoCatch (retry_after_no_catch)
-                if not self._approaching(prediction, t):
+                approaching = self._approaching(prediction, t)
+                if not approaching:
                     state.get_mutable_abstract_state(self._state).set_value(
                         SelectorState(plan=s.pending, calls=s.calls)  # the ball has passed: final
                     )
@@ -146,7 +148,7 @@ class GraspSelector(LeafSystem):
         )
         if isinstance(new, NoCatch) and isinstance(plan, CatchPlan):
             new = plan  # keep the plan we have rather than give up
-        elif isinstance(new, NoCatch) and self._retry_after_no_catch and self._approaching(prediction, t):
+        elif isinstance(new, NoCatch) and self._retry_after_no_catch and (approaching or self._approaching(prediction, t)):
             state.get_mutable_abstract_state(self._state).set_value(
                 SelectorState(plan=None, calls=s.calls + 1, pending=new, pending_prediction=prediction)
             )
