@@ -65,6 +65,61 @@ def test_ruckig_conversion_matches_ruckig_everywhere(design):
         np.testing.assert_allclose(ours.acceleration(t), a, atol=1e-7)
 
 
+def _perturbed_ruckig_throws(design, n, seed):
+    """Ruckig throws from catch states far off the design's (positions off by
+    0.3 rad, some beyond their limit; speeds up to 99.9 % of rated; large
+    accelerations: brake phases in most), to the fixed release."""
+    fixed = design.fixed_release
+    q_r, qd_r = np.array(fixed.release.q_r_rad), np.array(fixed.release.qd_r_radps)
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(n):
+        q_c, qd_c = design.catch_states[k % len(design.catch_states)]
+        q = q_c + rng.normal(scale=0.3, size=7)
+        qd = np.clip(qd_c + rng.normal(scale=0.4, size=7) * VELOCITY_LIMIT_RADPS, -0.999 * VELOCITY_LIMIT_RADPS,
+                     0.999 * VELOCITY_LIMIT_RADPS)
+        try:
+            out.append(ruckig_segment.ruckig_throw(0.0, q, qd, rng.normal(scale=20, size=7), q_r, qd_r)[0])
+        except ruckig_segment.RuckigUnsolved:
+            pass
+    return out
+
+
+def test_ruckig_profile_check_agrees_with_the_exact_cubic_check(design):
+    """The check at the transition reads Ruckig's phases; it answers as the
+    exact check of the converted cubic does, for the rated limits and
+    tighter ones, and the playback evaluates as the cubic does."""
+    throws = _perturbed_ruckig_throws(design, 600, seed=1)
+    braking = sum(any(p.brake.duration > 0 for p in t._parts[0].profiles[0]) for t in throws)
+    assert braking > 100
+    outcomes = set()
+    rng = np.random.default_rng(3)
+    for traj in throws:
+        for scale in (1.0, 0.9, 0.8):
+            fast = traj.within_rated_limits(POSITION_LIMIT_RAD, scale * VELOCITY_LIMIT_RADPS)
+            exact = not traj.pieces.exact_limit_violations(POSITION_LIMIT_RAD, scale * VELOCITY_LIMIT_RADPS)
+            assert fast == exact
+            outcomes.add(fast)
+        for t in rng.uniform(traj.start_time_s, traj.end_time_s, 3):
+            np.testing.assert_allclose(traj.position(t), traj.pieces.position(t), atol=1e-9)
+            np.testing.assert_allclose(traj.velocity(t), traj.pieces.velocity(t), atol=1e-9)
+    assert outcomes == {True, False}
+
+
+def test_ruckig_profile_check_does_not_trust_ruckigs_position_extrema(design):
+    """Ruckig's `position_extrema` misses some joints' minima (ruckig 0.19.4);
+    the check finds them from the phases, as the exact cubic check does."""
+    missed = 0
+    for traj in _perturbed_ruckig_throws(design, 3000, seed=1):
+        first = traj._parts[0]
+        violations = traj.pieces.exact_limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+        in_first = [v for v in violations if v.kind == "position" and v.t_s < first.duration]
+        if ruckig_segment.within_position_limits(first) and in_first:
+            missed += 1
+            assert not traj.within_rated_limits(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+    assert missed >= 1
+
+
 def test_ruckig_conversion_refuses_a_missing_breakpoint(design, monkeypatch):
     """The conversion's own check fails when a jerk change falls inside a piece."""
     fixed = design.fixed_release

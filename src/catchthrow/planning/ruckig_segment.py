@@ -3,23 +3,31 @@
 Pure math (the `ruckig` package, no Drake). From the measured catch state
 (q_c, q̇_c, q̈_c) to the release state (q_r, q̇_r, 0) as fast as the limits
 allow, then from there to rest (Ruckig's velocity interface: every joint to
-zero velocity and acceleration, wherever that leaves it). The two Ruckig
-trajectories are converted exactly into one piecewise cubic: every joint's
-jerk is constant between its own profile's breakpoints, so on the union of
-all joints' breakpoints each joint is a cubic in τ. The result is a
-`_PiecewisePolynomial`, evaluated and limit-checked like the Hermite orders
-(and safe to copy into Drake's abstract state: it is plain numpy).
+zero velocity and acceleration, wherever that leaves it).
+
+A throw is a `RuckigPlayback`: the two Ruckig trajectories back to back,
+evaluated at a time by Ruckig itself (what the simulator asks every step),
+and checked against the rated limits from Ruckig's own profiles at the
+transition (`within_rated_limits`: position extremes from Ruckig, velocity
+extremes from each joint's phases, no conversion). Everything else (arrays
+of times, reports of a violation, a release trim) uses its exact piecewise
+cubic (`pieces`), converted on first use: every joint's jerk is constant
+between its own profile's breakpoints, so on the union of all joints'
+breakpoints each joint is a cubic in τ (a `_PiecewisePolynomial`, like the
+Hermite orders). The catch motion's Ruckig alternative is converted at once
+(`chain`).
 
 The limits Ruckig works to are in `robot.limits`: `THROW_SPEED_FRACTION` of
 rated joint speed, `THROW_ACCELERATION_LIMIT_RADPS2`, `THROW_JERK_LIMIT_RADPS3`.
-Ruckig does not know position limits: the caller checks them (exactly, on the
-cubic pieces).
+Ruckig does not know position limits: the caller checks them.
 """
 
 from __future__ import annotations
 
+import bisect
 import functools
 import itertools
+import math
 
 import numpy as np
 from ruckig import ControlInterface, DurationDiscretization, InputParameter, Result, Ruckig, RuckigError, Trajectory
@@ -282,20 +290,171 @@ def _chain_pieces(t_start_s: float, pieces) -> RuckigTrajectory:
 
 
 @functools.lru_cache(maxsize=512)
-def _rest_pieces(q_r: tuple[float, ...], qd_r: tuple[float, ...]):
-    """(duration, breakpoints, coefficients) of `to_rest`, converted once per
-    release state (the fixed release's and the library's recur every catch)."""
+def _rest(q_r: tuple[float, ...], qd_r: tuple[float, ...]) -> tuple[Trajectory, bool]:
+    """(`to_rest`, whether it stays within the rated limits), once per release
+    state (the fixed release's and the library's recur every catch)."""
     traj = to_rest(q_r, qd_r)
-    t, coefficients = _cubic_pieces(traj)
-    t.setflags(write=False)
-    coefficients.setflags(write=False)
-    return traj.duration, t, coefficients
+    return traj, _trajectory_within_rated(traj, _RATED_POSITION, _RATED_VELOCITY, 1e-9)
 
 
-def ruckig_throw(t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, first: Trajectory | None = None) -> tuple[RuckigTrajectory, float]:
-    """(trajectory, t_r): catch state → release state → rest, time-optimal
+def ruckig_throw(t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, first: Trajectory | None = None):
+    """(RuckigPlayback, t_r): catch state → release state → rest, time-optimal
     (`first`: `to_release` of these states, when the caller has solved it)."""
     if first is None:
         first = to_release(q_c, qd_c, qdd_c, q_r, qd_r)
-    rest = _rest_pieces(tuple(np.asarray(q_r, float).tolist()), tuple(np.asarray(qd_r, float).tolist()))
-    return _chain_pieces(t_c_s, [(first.duration, *_cubic_pieces(first)), rest]), t_c_s + first.duration
+    rest, rest_within = _rest(tuple(np.asarray(q_r, float).tolist()), tuple(np.asarray(qd_r, float).tolist()))
+    return RuckigPlayback(t_c_s, (first, rest), (None, rest_within)), t_c_s + first.duration
+
+
+_RATED_POSITION = tuple(POSITION_LIMIT_RAD.tolist())
+_RATED_VELOCITY = tuple(VELOCITY_LIMIT_RADPS.tolist())
+
+
+def _phases_within_speed(durations, jerks, accelerations, velocities, limit: float) -> bool:
+    """Whether |v| ≤ limit over one joint's phases of constant jerk (each
+    starts at velocities[i], accelerations[i]): at every phase start and
+    end, and where a phase's acceleration crosses zero (v − a²/2j)."""
+    for T, j, a, v in zip(durations, jerks, accelerations, velocities):  # noqa: B905 (Ruckig's arrays: states one longer)
+        if not -limit <= v <= limit:
+            return False
+        if T > 0.0 and j != 0.0 and 0.0 < -a / j < T:
+            peak = v - a * a / (2.0 * j)
+            if not -limit <= peak <= limit:
+                return False
+    return True
+
+
+def _phases_within_position(durations, jerks, accelerations, velocities, positions, limit: float) -> bool:
+    """Whether |q| ≤ limit over one joint's phases of constant jerk: at each
+    phase start and where its velocity v + a τ + j τ²/2 vanishes inside it
+    (the phase's end is the next one's start)."""
+    for T, j, a, v, p in zip(durations, jerks, accelerations, velocities, positions):  # noqa: B905
+        if not -limit <= p <= limit:
+            return False
+        if T <= 0.0:
+            continue
+        if j == 0.0:
+            roots = (-v / a,) if a != 0.0 else ()
+        else:
+            disc = a * a - 2.0 * j * v
+            if disc < 0.0:
+                continue
+            root = math.sqrt(disc)
+            roots = ((-a + root) / j, (-a - root) / j)
+        for tau in roots:
+            if 0.0 < tau < T:
+                q = p + tau * (v + tau * (a / 2.0 + tau * j / 6.0))
+                if not -limit <= q <= limit:
+                    return False
+    return True
+
+
+def _trajectory_within_rated(traj: Trajectory, position_limit, velocity_limit, tolerance: float) -> bool:
+    """Whether one Ruckig trajectory stays within position and velocity
+    limits, from each joint's phases of constant jerk (brake and acceleration
+    pre-phases included): positions at the phase boundaries and velocity
+    zeros, velocities at the boundaries and acceleration zeros; the same
+    extremes the exact cubic check finds. (Not Ruckig's `position_extrema`:
+    measured on 3000 perturbed throws, it missed a joint's minimum by up to
+    8 mrad in 5 of them, with and without brake phases.)"""
+    for profile, position, speed in zip(traj.profiles[0], position_limit, velocity_limit, strict=True):
+        position, speed = position + tolerance, speed + tolerance
+        for phases in (profile.brake, profile.accel):
+            if phases.duration > 0.0 and not (
+                _phases_within_speed(phases.t, phases.j, phases.a, phases.v, speed)
+                and _phases_within_position(phases.t, phases.j, phases.a, phases.v, phases.p, position)
+            ):
+                return False
+        t, j, a, v, p = profile.t, profile.j, profile.a, profile.v, profile.p
+        if not (
+            _phases_within_speed(t, j, a, v, speed)
+            and _phases_within_position(t, j, a, v, p, position)
+            and -speed <= v[-1] <= speed
+            and -position <= p[-1] <= position
+        ):
+            return False
+    return True
+
+
+class RuckigPlayback:
+    """Ruckig trajectories played back to back from `t_start_s` (a throw:
+    to the release, then to rest).
+
+    Immutable. At one time it is evaluated by Ruckig (`at_time`); its exact
+    piecewise cubic `pieces` serves arrays of times and everything else a
+    `_PiecewisePolynomial` offers (converted on first use, then kept).
+    """
+
+    def __init__(self, t_start_s: float, parts: tuple[Trajectory, ...], parts_within: tuple[bool | None, ...]):
+        self._parts = parts
+        self._parts_within = parts_within  # per part: known within the rated limits (None: not checked yet)
+        starts, t = [], float(t_start_s)
+        for part in parts:
+            starts.append(t)
+            t += part.duration
+        self._starts = starts
+        self.start_time_s = float(t_start_s)
+        self.end_time_s = t
+        self.num_joints = NUM_JOINTS
+        self._pieces: RuckigTrajectory | None = None
+
+    def __deepcopy__(self, memo):
+        return self  # immutable; Ruckig's trajectories cannot be copied anyway
+
+    @property
+    def pieces(self) -> "RuckigTrajectory":
+        """The same trajectory as one exact piecewise cubic."""
+        if self._pieces is None:
+            self._pieces = _chain_pieces(self.start_time_s, [(p.duration, *_cubic_pieces(p)) for p in self._parts])
+        return self._pieces
+
+    @property
+    def times_s(self) -> np.ndarray:
+        return self.pieces.times_s
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        return self.pieces.coefficients
+
+    def _at(self, t_s: float, derivative: int) -> np.ndarray:
+        t = min(max(float(t_s), self.start_time_s), self.end_time_s)
+        k = max(bisect.bisect_right(self._starts, t) - 1, 0)
+        part = self._parts[k]
+        local = min(max(t - self._starts[k], 0.0), part.duration)
+        return np.array(part.at_time(local)[derivative])
+
+    def position(self, t_s):
+        return self._at(t_s, 0) if np.ndim(t_s) == 0 else self.pieces.position(t_s)
+
+    def velocity(self, t_s):
+        return self._at(t_s, 1) if np.ndim(t_s) == 0 else self.pieces.velocity(t_s)
+
+    def acceleration(self, t_s):
+        return self._at(t_s, 2) if np.ndim(t_s) == 0 else self.pieces.acceleration(t_s)
+
+    def within_rated_limits(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9) -> bool:
+        """Whether every part stays within these limits (from Ruckig's profiles;
+        a part already checked against the rated limits is not checked again)."""
+        position_limit = tuple(np.asarray(position_limit_rad, float).tolist())
+        velocity_limit = tuple(np.asarray(velocity_limit_radps, float).tolist())
+        rated = (position_limit, velocity_limit, tolerance) == (_RATED_POSITION, _RATED_VELOCITY, 1e-9)
+        for part, known in zip(self._parts, self._parts_within, strict=True):
+            within = known if rated and known is not None else None
+            if within is None:
+                within = _trajectory_within_rated(part, position_limit, velocity_limit, tolerance)
+            if not within:
+                return False
+        return True
+
+    def exact_limit_violations(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9):
+        """As `_PiecewisePolynomial.exact_limit_violations`: none when the
+        profiles are within the limits, else the cubic pieces' report."""
+        if self.within_rated_limits(position_limit_rad, velocity_limit_radps, tolerance):
+            return []
+        return self.pieces.exact_limit_violations(position_limit_rad, velocity_limit_radps, tolerance)
+
+    def __getattr__(self, name):
+        # Everything else a piecewise polynomial offers, from the pieces.
+        if name.startswith("__") or name in ("_parts", "_pieces", "_starts", "_parts_within"):
+            raise AttributeError(name)
+        return getattr(self.pieces, name)
