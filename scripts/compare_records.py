@@ -2,7 +2,7 @@
 
 Runs a fixed set of seeded trials through the CLI (which is stable across
 refactors), or compares two such sets field for field, apart from wall-clock
-fields and fields added on purpose.
+fields and fields added on purpose, and each trial's trace array for array.
 
     # before the change (e.g. in a clone at the old commit):
     python scripts/compare_records.py record --out /tmp/records_before
@@ -24,6 +24,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 # Fields that measure the computer, not the simulation.
 WALL_CLOCK_FIELDS = ("transition_latency_s", "wall_time_s", "perception_frame_wall_ms_p50")
 # Fields added on purpose by a change (not present before it).
@@ -44,7 +46,13 @@ LEVEL3_SET = tuple(
     for planner in ("uct_library", "uct_online")
     for order in ("cubic", "quintic", "ruckig")
 ) + (("uct_library_cubic_camera", "uct_library", "camera", 300, 10, "cubic"),)
-SETS = {"default": tuple(row + ("cubic",) for row in DEFAULT_SET), "level3": LEVEL3_SET}
+# `--set seeds30`: the default `uct` on seeds 300-329 with either perception
+# (the speed-ups of the trial loop keep these records).
+SEEDS30_SET = (
+    ("uct_ground_truth", "uct", "ground_truth", 300, 30, "cubic"),
+    ("uct_camera", "uct", "camera", 300, 30, "cubic"),
+)
+SETS = {"default": tuple(row + ("cubic",) for row in DEFAULT_SET), "level3": LEVEL3_SET, "seeds30": SEEDS30_SET}
 
 
 def _catchthrow() -> str:
@@ -104,6 +112,21 @@ def _diff(a, b, path: str, out: list[str], rel_tol: float, ignore: tuple = ()) -
     out.append(f"{path}: {a!r} != {b!r}")
 
 
+def _diff_traces(before_dir: Path, after_dir: Path, a: dict, b: dict, out: list[str], rel_tol: float) -> None:
+    """The trial's trace (every array of trace.npz), where both records name one."""
+    if not (a.get("trace_path") and b.get("trace_path")):
+        return
+    ta, tb = np.load(before_dir / a["trace_path"]), np.load(after_dir / b["trace_path"])
+    for k in sorted(set(ta.files) | set(tb.files)):
+        if k not in ta.files or k not in tb.files:
+            out.append(f"trace.{k}: only in {'after' if k in tb.files else 'before'}")
+        elif ta[k].shape != tb[k].shape:
+            out.append(f"trace.{k}: shape {ta[k].shape} != {tb[k].shape}")
+        elif not (np.array_equal(ta[k], tb[k]) or (rel_tol > 0 and np.allclose(ta[k], tb[k], rtol=rel_tol, atol=rel_tol))):
+            i = int(np.argmax(np.abs(ta[k] - tb[k])))
+            out.append(f"trace.{k}: differs (largest at flat index {i}: {ta[k].flat[i]!r} != {tb[k].flat[i]!r})")
+
+
 def compare(before: Path, after: Path, rel_tol: float, ignore: tuple = ()) -> int:
     runs = sorted(p.name for p in before.iterdir() if (p / "trials.jsonl").is_file())
     if not runs:
@@ -125,13 +148,14 @@ def compare(before: Path, after: Path, rel_tol: float, ignore: tuple = ()) -> in
                 continue
             out: list[str] = []
             _diff(a[seed], b[seed], "", out, rel_tol, ignore)
+            _diff_traces(before / name, after / name, a[seed], b[seed], out, rel_tol)
             if out:
                 differences += 1
                 print(f"{name} seed {seed}: {len(out)} field(s) differ")
                 for line in out[:20]:
                     print(f"    {line}")
     ignored = ", ".join(WALL_CLOCK_FIELDS + ADDED_FIELDS + tuple(ignore))
-    print(f"{n - differences}/{n} records identical (ignoring {ignored})")
+    print(f"{n - differences}/{n} records and their traces identical (ignoring {ignored})")
     return 0 if differences == 0 else 1
 
 

@@ -114,18 +114,53 @@ class _PiecewisePolynomial:
         k = np.clip(np.searchsorted(self.times_s, t, side="right") - 1, 0, len(self.times_s) - 2)
         return k, t - self.times_s[k]
 
+    def _segment_at(self, t: float) -> tuple[int, float]:
+        """(segment, τ) of one time, clamped to the trajectory."""
+        times = self._scalar_times()
+        t = min(max(t, times[0]), times[-1])
+        k = min(max(bisect.bisect_right(times, t) - 1, 0), len(times) - 2)
+        return k, t - times[k]
+
+    def _scalar_times(self) -> list[float]:
+        """The knot times as plain floats (bisect on a list: no numpy scalars per step)."""
+        times = self.__dict__.get("_times_list")
+        if times is None:
+            times = self.times_s.tolist()
+            object.__setattr__(self, "_times_list", times)
+        return times
+
+    def _scaled(self, derivative: int) -> list[np.ndarray]:
+        """Per derivative, the coefficients times their derivative factors:
+        [p] (K, J) for p = derivative … P−1 (computed once per trajectory:
+        the same products the per-call Horner formed, so the same values)."""
+        cache = self.__dict__.get("_scaled_cache")
+        if cache is None:
+            cache = {}
+            object.__setattr__(self, "_scaled_cache", cache)
+        scaled = cache.get(derivative)
+        if scaled is None:
+            c = self.coefficients
+            scaled = cache[derivative] = [
+                _DERIVATIVE_FACTORS[derivative][p] * c[:, p] for p in range(derivative, c.shape[1])
+            ]
+        return scaled
+
+    def _horner(self, k: int, tau: float, derivative: int) -> np.ndarray:
+        scaled = self._scaled(derivative)
+        out = scaled[-1][k]
+        for row in reversed(scaled[:-1]):  # Horner in τ
+            out = out * tau + row[k]
+        return out if len(scaled) > 1 else out.copy()
+
     def _eval_scalar(self, t: float, derivative: int) -> np.ndarray:
         """Fast path for one time (the simulator asks every 1 ms)."""
-        times = self.times_s
-        t = min(max(t, float(times[0])), float(times[-1]))
-        k = min(max(bisect.bisect_right(times, t) - 1, 0), len(times) - 2)
-        tau = t - float(times[k])
-        c = self.coefficients[k]  # (P, J)
-        out = np.zeros(c.shape[1])
-        for p in range(c.shape[0] - 1, derivative - 1, -1):  # Horner in τ
-            factor = _DERIVATIVE_FACTORS[derivative][p]
-            out = out * tau + factor * c[p]
-        return out
+        k, tau = self._segment_at(t)
+        return self._horner(k, tau, derivative)
+
+    def state(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(q(t), q̇(t)) at one time, sharing the segment lookup."""
+        k, tau = self._segment_at(float(t_s))
+        return self._horner(k, tau, 0), self._horner(k, tau, 1)
 
     def _eval(self, t_s, derivative: int):
         if np.ndim(t_s) == 0:

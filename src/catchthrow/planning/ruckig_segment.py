@@ -423,6 +423,14 @@ class RuckigPlayback:
         local = min(max(t - self._starts[k], 0.0), part.duration)
         return np.array(part.at_time(local)[derivative])
 
+    def state(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(q(t), q̇(t)) at one time, from one Ruckig evaluation."""
+        t = min(max(float(t_s), self.start_time_s), self.end_time_s)
+        k = max(bisect.bisect_right(self._starts, t) - 1, 0)
+        part = self._parts[k]
+        p, v, _ = part.at_time(min(max(t - self._starts[k], 0.0), part.duration))
+        return np.array(p), np.array(v)
+
     def position(self, t_s):
         return self._at(t_s, 0) if np.ndim(t_s) == 0 else self.pieces.position(t_s)
 

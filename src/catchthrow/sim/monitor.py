@@ -202,8 +202,9 @@ class SimulationMonitor:
         if confirmed and fsm.throw is not None and self._missed_grasp is None:
             traj = fsm.throw.trajectory
             if t <= traj.end_time_s + SAME_TIME_S:
-                plant.SetPositions(ctx, station.iiwa, traj.position(t))
-                plant.SetVelocities(ctx, station.iiwa, traj.velocity(t))
+                q, qd = traj.state(t)
+                plant.SetPositions(ctx, station.iiwa, q)
+                plant.SetVelocities(ctx, station.iiwa, qd)
             if self._release is None:
                 self._ride(ctx, t)
                 if self._slip is None and t >= fsm.throw.t_release_s - SAME_TIME_S:

@@ -4,7 +4,6 @@ opening, each finger's force limited to the scenario's `gripper.grip_force_n`
 
 from __future__ import annotations
 
-import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 # The WSG 50's rated grip force: the default limit, and the most any
@@ -36,8 +35,10 @@ class GripperController(LeafSystem):
         return self._force_limit_n
 
     def _calc(self, context, output):
-        half = 0.5 * self._width.Eval(context)[0]
-        x = self._state.Eval(context)
-        q, v = x[:2], x[2:]
-        force = self._kp * (half - q) - self._kd * v
-        output.SetFromVector(np.clip(force, -self._force_limit_n, self._force_limit_n))
+        # Plain floats: two fingers, called at every integrator stage.
+        half = 0.5 * float(self._width.Eval(context)[0])
+        q0, q1, v0, v1 = self._state.Eval(context).tolist()
+        kp, kd, limit = self._kp, self._kd, self._force_limit_n
+        output.SetFromVector(
+            [min(max(kp * (half - q0) - kd * v0, -limit), limit), min(max(kp * (half - q1) - kd * v1, -limit), limit)]
+        )

@@ -278,7 +278,7 @@ class MotionPlanner(LeafSystem):
         elif t >= traj.end_time_s:
             q, qd = traj.position(traj.end_time_s), np.zeros(7)
         else:
-            q, qd = traj.position(t), traj.velocity(t)
+            q, qd = traj.state(t)
         output.SetFromVector(np.concatenate([q, qd]))
 
     def _calc_desired_acceleration(self, context, output):
