@@ -43,10 +43,15 @@ class GroundTruthBallPredictor(LeafSystem):
         x = self._ball_state.Eval(context)
         t = context.get_time()
         pending = pending + ((t, np.array(x[4:7]), np.array(x[10:13])),)
-        ready = [s for s in pending if s[0] <= t - self._delay_s + 1e-9]
+        # The samples are in time order: the ready ones are a prefix (one
+        # sample a step once the delay has passed).
+        cutoff = t - self._delay_s + 1e-9
+        ready = 0
+        while ready < len(pending) and pending[ready][0] <= cutoff:
+            ready += 1
         if ready:
-            delivered = ready[-1]
-            pending = tuple(s for s in pending if s[0] > delivered[0])
+            delivered = pending[ready - 1]
+            pending = pending[ready:]
         state.get_mutable_abstract_state(self._samples).set_value(_Samples((pending, delivered)))
 
     def _calc_prediction(self, context, output):

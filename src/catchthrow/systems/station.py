@@ -22,6 +22,7 @@ returns a `Station` with the handles the rest of the diagram needs.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,11 +61,12 @@ class Station:
     ball: ModelInstanceIndex
     ball_contact: BallContact | None = None  # dynamic fidelity: the calibrated ball contact
 
-    @property
+    # Looked up once (the monitor asks for them at every step).
+    @functools.cached_property
     def ball_body(self):
         return self.plant.GetBodyByName(models.BALL_BODY, self.ball)
 
-    @property
+    @functools.cached_property
     def gripper_body(self):
         return self.plant.GetBodyByName(models.WSG_BODY, self.wsg)
 
