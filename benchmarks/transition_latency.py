@@ -2,7 +2,7 @@
 trajectory (the planner's work at GRASP_SUCCESS), over sampled (q_c, q̇_c).
 
 Usage:
-    python benchmarks/transition_latency.py [--samples 1000] [--scenario_name default] [--busy_workers 2 [--busy_nice 19]]
+    python benchmarks/transition_latency.py [--samples 1000] [--scenario_name default] [--busy_workers 2 [--busy_nice 19]] [--cold]
 
 Prints p50/p99/max per planner × order (uct, uct_library, uct_online with
 cubic / quintic / ruckig, sequential cubic) and the share of samples whose
@@ -11,6 +11,8 @@ problem beside them. The samples are the design's catch states perturbed
 (0.05 rad, 5 % of rated speed), seeded by the scenario. With
 --busy_workers N, N trial workers run an experiment beside the benchmark
 for its whole duration (the condition the paper's 5 ms budget must hold in).
+With --cold, the processor's caches are evicted before each sample, as a
+trial's single transition finds them.
 """
 
 import argparse
@@ -42,9 +44,25 @@ def _samples(design, n, rng):
     return out
 
 
-def _time(plan_fn, samples):
+# --cold: this many bytes written before each sample, more than the
+# processor's caches hold (a trial's transition runs once, after a second of
+# simulation has been through them).
+_EVICT_BYTES = 64 * 2**20
+_EVICT = None
+
+
+def _evict_caches() -> None:
+    global _EVICT
+    if _EVICT is None:
+        _EVICT = np.zeros(_EVICT_BYTES // 8)
+    _EVICT += 1.0
+
+
+def _time(plan_fn, samples, cold: bool = False):
     times, ok = [], 0
     for q_c, qd_c in samples:
+        if cold:
+            _evict_caches()
         t0 = time.perf_counter()
         plan = plan_fn(q_c, qd_c)
         times.append(time.perf_counter() - t0)
@@ -76,6 +94,8 @@ def main():
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--scenario_name", default="default")
     ap.add_argument("--busy_workers", type=int, default=0)
+    ap.add_argument("--cold", action="store_true",
+                    help="evict the processor's caches before each sample (as a trial's one transition finds them)")
     ap.add_argument("--busy_nice", type=int, default=0,
                     help="niceness of the busy workers (19: below the planner, as a real-time planner runs)")
     args = ap.parse_args()
@@ -96,12 +116,13 @@ def main():
     try:
         print(f"scenario {scenario.name}: {args.samples} samples of (q_c, q̇_c) around "
               f"{len(fixed_design.catch_states)} design catch states; {args.busy_workers} trial workers busy beside"
-              + (f" (nice {args.busy_nice})" if args.busy_workers and args.busy_nice else ""))
+              + (f" (nice {args.busy_nice})" if args.busy_workers and args.busy_nice else "")
+              + ("; caches evicted before each sample" if args.cold else ""))
         for (planner, order), (s, d) in designs.items():
-            t, ok = _time(lambda q, qd, s=s, d=d: plan_throw(s, d, 0.0, q, qd, np.zeros(7)), samples)
+            t, ok = _time(lambda q, qd, s=s, d=d: plan_throw(s, d, 0.0, q, qd, np.zeros(7)), samples, args.cold)
             _row(f"{planner} {order}", t, ok, len(samples))
         fixed, rest_s = fixed_design.fixed_release, scenario.throw.sequential_rest_s
-        t, ok = _time(lambda q, qd: plan_sequential_throw("cubic", 0.0, q, qd, fixed, rest_s), samples)
+        t, ok = _time(lambda q, qd: plan_sequential_throw("cubic", 0.0, q, qd, fixed, rest_s), samples, args.cold)
         _row("sequential cubic", t, ok, len(samples))
         # Ruckig alone, on the fixed release's boundary problem (no conversion, no check).
         q_r, qd_r = np.array(fixed.release.q_r_rad), np.array(fixed.release.qd_r_radps)
