@@ -126,3 +126,25 @@ def test_the_release_trimmed_for_the_sensed_hold_point_lands_closer():
     assert untrimmed["release_trim"] is None and untrimmed["hold_offset_sensed_mm"] is None
     assert rec["landing_error_m"] < 0.041 < untrimmed["landing_error_m"]
     assert rec["landing_error_m"] < 0.5 * untrimmed["landing_error_m"]
+
+
+def test_the_dynamic_fidelity_checks_the_throw_against_its_tracking_margin():
+    from catchthrow.planning.throw import throw_velocity_limit_radps
+    from catchthrow.robot.limits import DYNAMIC_THROW_SPEED_FRACTION, VELOCITY_LIMIT_RADPS
+
+    kinematic = load_scenario()
+    dynamic = load_scenario(scenario_text="simulation: {fidelity: dynamic}")
+    np.testing.assert_array_equal(throw_velocity_limit_radps(kinematic), VELOCITY_LIMIT_RADPS)
+    np.testing.assert_allclose(throw_velocity_limit_radps(dynamic), DYNAMIC_THROW_SPEED_FRACTION * VELOCITY_LIMIT_RADPS)
+    assert DYNAMIC_THROW_SPEED_FRACTION < 1.0
+
+
+@pytest.mark.slow
+def test_a_dynamic_trace_stays_within_rated_joint_speed_where_the_reference_came_close():
+    """Seed 340 with the camera: checked against rated speed, its fixed-release
+    throw's reference peaked at 0.9947 of rated and the tracking joint 6
+    reached 1.0025 of it. Checked against the dynamic margin, the joints stay
+    within the data sheet."""
+    rec = run_trial(load_scenario(scenario_text="simulation: {fidelity: dynamic}"), 340).record
+    assert rec["caught"]
+    assert rec["max_joint_speed_ratio"] <= 1.0

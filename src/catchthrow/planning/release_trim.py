@@ -85,7 +85,7 @@ def correction_trajectory(order_cls, t_trim_s: float, t_release_s: float, t_end_
 
 
 def trim_release(
-    throw: ThrowPlan, t_trim_s: float, p_G_ball_m, base_m, z_plane_m: float
+    throw: ThrowPlan, t_trim_s: float, p_G_ball_m, base_m, z_plane_m: float, velocity_limit_radps=VELOCITY_LIMIT_RADPS
 ) -> TrimResult:
     """The throw with its release velocity corrected for the ball held at
     p_G_ball_m (gripper frame), from t_trim_s on (before t_r). The aim is
@@ -102,7 +102,7 @@ def trim_release(
     order_cls = QuinticHermiteTrajectory if traj.coefficients.shape[1] == 6 else CubicHermiteTrajectory
     correction = correction_trajectory(order_cls, t_trim_s, throw.t_release_s, traj.end_time_s, delta)
     trimmed = add_trajectories(traj, correction)
-    violations = trimmed.exact_limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+    violations = trimmed.exact_limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps)
     if violations:
         reason = "the trimmed throw would leave the rated limits: " + violations[0].describe()
         return TrimResult(None, delta, reason, p_G_ball_m)

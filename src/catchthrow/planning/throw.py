@@ -45,6 +45,7 @@ from catchthrow.planning.throw_eval import throw_basis
 from catchthrow.robot import kinematics
 from catchthrow.robot.limits import (
     ACCELERATION_LIMIT_RADPS2,
+    DYNAMIC_THROW_SPEED_FRACTION,
     POSITION_LIMIT_RAD,
     THROW_SPEED_FRACTION,
     VELOCITY_LIMIT_RADPS,
@@ -114,16 +115,29 @@ def uct_trajectory(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, qdd
     return uct_segment(order, t_c_s, q_c, qd_c, fixed, qdd_c)[0]
 
 
-def classify_violations(order: str, t_c, q_c, fixed: FixedRelease, violations) -> FailureReason:
+def throw_velocity_limit_radps(scenario) -> np.ndarray:
+    """The joint speeds a throw's reference may reach at the transition's
+    check: rated, and in the dynamic fidelity DYNAMIC_THROW_SPEED_FRACTION of
+    rated (there the joints follow the reference under inverse-dynamics
+    control, with a small overshoot, and the simulated joint must stay within
+    the data sheet)."""
+    if scenario.simulation.fidelity == "dynamic":
+        return DYNAMIC_THROW_SPEED_FRACTION * VELOCITY_LIMIT_RADPS
+    return VELOCITY_LIMIT_RADPS
+
+
+def classify_violations(order: str, t_c, q_c, fixed: FixedRelease, violations, velocity_limit_radps=VELOCITY_LIMIT_RADPS) -> FailureReason:
     if any(v.kind == "position" for v in violations):
         return FailureReason.CONFIG_MISMATCH
     from_rest = uct_trajectory(order, t_c, q_c, np.zeros(7), fixed)
-    if from_rest.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS):
+    if from_rest.limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps):
         return FailureReason.CONFIG_MISMATCH
     return FailureReason.JOINT_VELOCITY_LIMIT
 
 
-def plan_uct_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, qdd_c=None) -> ThrowPlan | ThrowRejected:
+def plan_uct_throw(
+    order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, qdd_c=None, velocity_limit_radps=VELOCITY_LIMIT_RADPS
+) -> ThrowPlan | ThrowRejected:
     q_c, qd_c = np.asarray(q_c, float), np.asarray(qd_c, float)
     q_r = np.asarray(fixed.release.q_r_rad)
     qd_r = np.asarray(fixed.release.qd_r_radps)
@@ -131,9 +145,9 @@ def plan_uct_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, qdd
         traj, t_r = uct_segment(order, t_c_s, q_c, qd_c, fixed, qdd_c)
     except ruckig_segment.RuckigUnsolved as e:
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, str(e), [])
-    violations = traj.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+    violations = traj.limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps)
     if violations:
-        reason = classify_violations(order, t_c_s, q_c, fixed, violations)
+        reason = classify_violations(order, t_c_s, q_c, fixed, violations, velocity_limit_radps)
         return ThrowRejected(reason, _describe(violations), violations)
     return ThrowPlan(
         trajectory=traj,
@@ -189,9 +203,11 @@ def sequential_trajectory(order: str, t_c_s, q_c, qd_c, fixed: FixedRelease, res
     return TRAJECTORY_ORDERS[order](times, qs, qds), t_stop, t_throw
 
 
-def plan_sequential_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, rest_s: float):
+def plan_sequential_throw(
+    order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelease, rest_s: float, velocity_limit_radps=VELOCITY_LIMIT_RADPS
+):
     traj, t_stop, t_throw = sequential_trajectory(order, t_c_s, q_c, qd_c, fixed, rest_s)
-    violations = traj.limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+    violations = traj.limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps)
     if violations:
         # From rest there is no catch velocity to blame: the gap to q_r is the cause.
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, _describe(violations), violations)
@@ -207,7 +223,9 @@ def plan_sequential_throw(order: str, t_c_s: float, q_c, qd_c, fixed: FixedRelea
     )
 
 
-def plan_chosen_throw(order: str, t_c_s: float, q_c, qd_c, qdd_c, choice, tail_s: float) -> ThrowPlan | ThrowRejected:
+def plan_chosen_throw(
+    order: str, t_c_s: float, q_c, qd_c, qdd_c, choice, tail_s: float, velocity_limit_radps=VELOCITY_LIMIT_RADPS
+) -> ThrowPlan | ThrowRejected:
     """The throw to a release state chosen at t_c (`uct_library`, `uct_online`), checked."""
     try:
         traj, t_r = throw_segment(
@@ -216,7 +234,7 @@ def plan_chosen_throw(order: str, t_c_s: float, q_c, qd_c, qdd_c, choice, tail_s
         )
     except ruckig_segment.RuckigUnsolved as e:
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, str(e), [])
-    violations = traj.exact_limit_violations(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+    violations = traj.exact_limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps)
     if violations:
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, _describe(violations), violations)
     return ThrowPlan(
@@ -258,10 +276,11 @@ def plan_level3_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c, qd
         choice = online_release.online_choice(library, order, q_c, qd_c, qdd_c, fallback=from_library)
     if choice is None:
         return _no_library_choice(order, q_c, qd_c, qdd_c, library)
-    plan = plan_chosen_throw(order, t_c_s, q_c, qd_c, qdd_c, choice, library.tail_s)
+    limit = throw_velocity_limit_radps(scenario)
+    plan = plan_chosen_throw(order, t_c_s, q_c, qd_c, qdd_c, choice, library.tail_s, limit)
     if isinstance(plan, ThrowRejected) and choice.source == "online" and from_library is not None:
         # The exact check is stricter than the sampled one: fall back.
-        return plan_chosen_throw(order, t_c_s, q_c, qd_c, qdd_c, from_library, library.tail_s)
+        return plan_chosen_throw(order, t_c_s, q_c, qd_c, qdd_c, from_library, library.tail_s, limit)
     return plan
 
 
@@ -292,12 +311,13 @@ def _plan_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c, qdd_c) -
     if design.fixed_release is None:
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, "no release state lands the ball on the target", [])
     th = scenario.throw
+    limit = throw_velocity_limit_radps(scenario)
     if th.planner == "uct":
-        return plan_uct_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release, qdd_c)
+        return plan_uct_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release, qdd_c, limit)
     if th.planner in LEVEL3_PLANNERS:
         return plan_level3_throw(scenario, design, t_c_s, q_c, qd_c, qdd_c)
     if th.planner == "sequential":
-        return plan_sequential_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release, th.sequential_rest_s)
+        return plan_sequential_throw(th.order, t_c_s, q_c, qd_c, design.fixed_release, th.sequential_rest_s, limit)
     raise ValueError(f"unknown planner {th.planner!r}")
 
 
@@ -313,6 +333,7 @@ def throw_speed_ratio_fn(scenario, design: ThrowDesign, planner: str | None = No
     # The selector asks this for every candidate intercept: the ruckig
     # segment (about 1 ms to build) is judged by the cubic's instead.
     surrogate = "cubic" if order == "ruckig" else order
+    velocity_limit = throw_velocity_limit_radps(scenario)  # the transition's check: a ratio ≤ 1 passes it
     if planner in LEVEL3_PLANNERS:
         library = design.library
         if library is None:
@@ -340,6 +361,6 @@ def throw_speed_ratio_fn(scenario, design: ThrowDesign, planner: str | None = No
             traj, _, _ = sequential_trajectory(order, 0.0, q_c, qd_c, fixed, scenario.throw.sequential_rest_s)
         else:
             traj = uct_trajectory(surrogate, 0.0, q_c, qd_c, fixed)
-        return traj.peak_speed_ratio(VELOCITY_LIMIT_RADPS)
+        return traj.peak_speed_ratio(velocity_limit)
 
     return ratio

@@ -51,7 +51,7 @@ from catchthrow.planning.design import ThrowDesign
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.planning.release_trim import TrimResult, trim_release
-from catchthrow.planning.throw import ThrowRejected, plan_throw
+from catchthrow.planning.throw import ThrowRejected, plan_throw, throw_velocity_limit_radps
 from catchthrow.robot import kinematics, models
 
 # A ball that has not been caught this long after the planned intercept is gone.
@@ -114,6 +114,7 @@ class MotionPlanner(LeafSystem):
         self._ball_in_hand = self.DeclareAbstractInputPort("ball_in_hand", AbstractValue.Make(None))
         self._trims = self._dynamic and scenario.throw.release_trim == "tactile"
         self._landing_z_m = scenario.target.height_m + scenario.ball.radius_m
+        self._throw_velocity_limit = throw_velocity_limit_radps(scenario)  # a trimmed throw's check, as the throw's
         self._fsm = self.DeclareAbstractState(AbstractValue.Make(FsmState()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(scenario.simulation.time_step_s, 0.0, self._update)
         self.DeclareVectorOutputPort("iiwa_desired_state", BasicVector(14), self._calc_desired)
@@ -240,7 +241,7 @@ class MotionPlanner(LeafSystem):
         fsm = replace(fsm, t_hold_checked_s=t)
         if last is not None and last.throw is not None and np.linalg.norm(p_G_ball - last.p_G_ball_m) < RETRIM_MOVE_M:
             return fsm
-        result = trim_release(throw, t, p_G_ball, self._base_m, self._landing_z_m)
+        result = trim_release(throw, t, p_G_ball, self._base_m, self._landing_z_m, self._throw_velocity_limit)
         if result.throw is None:  # refused: a trim already applied stays
             return fsm if last is not None and last.throw is not None else replace(fsm, release_trim=result)
         return replace(fsm, throw=result.throw, release_trim=result, release_trims=fsm.release_trims + 1)
