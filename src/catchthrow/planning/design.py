@@ -34,6 +34,7 @@ from catchthrow.planning.release_library import (
     build_library,
 )
 from catchthrow.planning.throw import LEVEL3_PLANNERS, throw_speed_ratio_fn
+from catchthrow.robot.limits import VELOCITY_LIMIT_RADPS
 
 DESIGN_VERSION = 5
 DESIGN_SAMPLES = 24  # design launches besides the nominal one
@@ -50,6 +51,13 @@ class ThrowDesign:
     fixed_release: FixedRelease | None  # None: no release state lands on the target
     catch_states: list  # [(q_c, qd_c)] used in the design
     library: ReleaseLibrary | None = None  # uct_library / uct_online only
+
+
+def _rated_throw_ratio(scenario: Scenario, design: "ThrowDesign", planner: str | None = None):
+    """The throw's speed ratio to rated joint speed, as the design judges its
+    catch states: the design is shared by the kinematic and the dynamic
+    fidelity (which checks a trial's throw against a margin below rated)."""
+    return throw_speed_ratio_fn(scenario, design, planner, velocity_limit_radps=VELOCITY_LIMIT_RADPS)
 
 
 # The modules whose code decides the design: any edit to them invalidates the cache.
@@ -225,7 +233,7 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
         return design
     for _ in range(2):
         # The fixed release is the uct design; sequential throws to the same state.
-        states = _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, design, "uct"))
+        states = _design_catch_states(scenario, q_ready, launches, _rated_throw_ratio(scenario, design, "uct"))
         fixed = plan_fixed_release(
             base,
             scenario.landing_aim_m(),
@@ -268,12 +276,12 @@ def compute_library(scenario: Scenario, design: ThrowDesign) -> ReleaseLibrary |
         )
 
     states = list(design.catch_states)
-    states += _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, design, "uct"))
+    states += _design_catch_states(scenario, q_ready, launches, _rated_throw_ratio(scenario, design, "uct"))
     library = build(states)
     if library is None:
         return None
     first = dc.replace(design, library=library)
-    again = _design_catch_states(scenario, q_ready, launches, throw_speed_ratio_fn(scenario, first))
+    again = _design_catch_states(scenario, q_ready, launches, _rated_throw_ratio(scenario, first))
     more = build(again)
     return library if more is None else ReleaseLibrary(library.entries + more.entries, library.tail_s)
 

@@ -321,10 +321,13 @@ def _plan_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c, qdd_c) -
     raise ValueError(f"unknown planner {th.planner!r}")
 
 
-def throw_speed_ratio_fn(scenario, design: ThrowDesign, planner: str | None = None):
+def throw_speed_ratio_fn(scenario, design: ThrowDesign, planner: str | None = None, velocity_limit_radps=None):
     """(q_c, q̇_c) ↦ peak joint-speed ratio of the throw `planner` (default: the
     scenario's) would build from that catch state; the grasp selector prefers
-    intercepts whose throw is feasible. None when there is no release state."""
+    intercepts whose throw is feasible. None when there is no release state.
+    The ratio is to `velocity_limit_radps`; None: the limit the transition
+    checks in this scenario's fidelity (`throw_velocity_limit_radps`). The
+    offline design passes the rated limit: it is shared by both fidelities."""
     fixed = design.fixed_release
     if fixed is None:
         return None
@@ -333,7 +336,7 @@ def throw_speed_ratio_fn(scenario, design: ThrowDesign, planner: str | None = No
     # The selector asks this for every candidate intercept: the ruckig
     # segment (about 1 ms to build) is judged by the cubic's instead.
     surrogate = "cubic" if order == "ruckig" else order
-    velocity_limit = throw_velocity_limit_radps(scenario)  # the transition's check: a ratio ≤ 1 passes it
+    velocity_limit = throw_velocity_limit_radps(scenario) if velocity_limit_radps is None else velocity_limit_radps
     if planner in LEVEL3_PLANNERS:
         library = design.library
         if library is None:
