@@ -82,8 +82,9 @@ def test_a_wide_launcher_waits_where_more_of_its_launches_are_catchable(scenario
 
     wide = height_scenario(scenario, CoverageGrid(), 1.0)
     launches = [nominal_launch(wide)] + [draw_launch(wide, 10_000 + k) for k in range(design_module.DESIGN_SAMPLES)]
+    # The scores once (about 30 s); choose_ready_posture is best_ready_posture of them.
     candidates, scores = design_module.ready_posture_scores(wide, launches)
-    chosen = design_module.choose_ready_posture(wide, launches)
+    chosen = design_module.best_ready_posture(candidates, scores)
     k = next(i for i, q in enumerate(candidates) if np.array_equal(q, chosen))
     assert scores[k] == max(scores) > scores[0]
 
@@ -165,3 +166,9 @@ def test_the_rescue_may_use_rated_speed_where_the_cubic_margin_is_too_slow(scena
         cone_half_angle_deg=cone_half_angle_deg(at_1m),
     )
     assert answer.catchable
+
+
+def test_the_ready_posture_of_the_highest_score_wins_and_the_nominal_one_on_a_tie():
+    candidates = [np.zeros(7), np.ones(7), 2.0 * np.ones(7)]
+    assert design_module.best_ready_posture(candidates, [3, 5, 5]) is candidates[1]
+    assert design_module.best_ready_posture(candidates, [5, 5, 1]) is candidates[0]

@@ -212,7 +212,11 @@ def choose_ready_posture(scenario: Scenario, launches) -> np.ndarray:
     """Where the arm waits, from the scenario's whole launch distribution: of
     the candidates of `ready_posture_scores`, the one that can catch the most
     design launches in time; the nominal path's wherever it ties."""
-    candidates, scores = ready_posture_scores(scenario, launches)
+    return best_ready_posture(*ready_posture_scores(scenario, launches))
+
+
+def best_ready_posture(candidates: list[np.ndarray], scores: list[int]) -> np.ndarray:
+    """The candidate of the highest score, the earliest (the nominal path's first) on a tie."""
     best = max(range(len(candidates)), key=lambda k: (scores[k], -k))
     return candidates[best]
 
