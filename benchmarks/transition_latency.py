@@ -5,8 +5,8 @@ Usage:
     python benchmarks/transition_latency.py [--samples 1000] [--scenario_name default] [--busy_workers 2 [--busy_nice 19]] [--cold]
 
 Prints p50/p99/max per planner × order (uct, uct_library, uct_online with
-cubic / quintic / ruckig, sequential cubic) and the share of samples whose
-throw passes the limit check; Ruckig alone on the fixed release's boundary
+cubic / quintic / ruckig, sequential cubic), the cubic build and check
+alone, and the share of samples whose throw passes the limit check; Ruckig alone on the fixed release's boundary
 problem beside them. The samples are the design's catch states perturbed
 (0.05 rad, 5 % of rated speed), seeded by the scenario. With
 --busy_workers N, N trial workers run an experiment beside the benchmark
@@ -29,8 +29,8 @@ import numpy as np
 from catchthrow.config import load_scenario
 from catchthrow.planning import online_release, ruckig_segment
 from catchthrow.planning.design import load_design
-from catchthrow.planning.throw import ThrowPlan, plan_sequential_throw, plan_throw
-from catchthrow.robot.limits import VELOCITY_LIMIT_RADPS
+from catchthrow.planning.throw import ThrowPlan, plan_sequential_throw, plan_throw, uct_segment
+from catchthrow.robot.limits import POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS
 
 ORDERS = ("cubic", "quintic", "ruckig")
 
@@ -124,6 +124,17 @@ def main():
         fixed, rest_s = fixed_design.fixed_release, scenario.throw.sequential_rest_s
         t, ok = _time(lambda q, qd: plan_sequential_throw("cubic", 0.0, q, qd, fixed, rest_s), samples, args.cold)
         _row("sequential cubic", t, ok, len(samples))
+        # The cubic build and check alone (uct's segment and its exact limit
+        # check, no report or classification of a rejected throw).
+        times, ok = [], 0
+        for q_c, qd_c in samples:
+            if args.cold:
+                _evict_caches()
+            t0 = time.perf_counter()
+            traj, _ = uct_segment("cubic", 0.0, q_c, qd_c, fixed)
+            ok += traj.within_limits(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+            times.append(time.perf_counter() - t0)
+        _row("cubic build + check", np.array(times) * 1e3, ok, len(samples))
         # Ruckig alone, on the fixed release's boundary problem (no conversion, no check).
         q_r, qd_r = np.array(fixed.release.q_r_rad), np.array(fixed.release.qd_r_radps)
         times, durations = [], []

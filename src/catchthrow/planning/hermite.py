@@ -241,6 +241,12 @@ class _PiecewisePolynomial:
                 )
         return violations
 
+    def within_limits(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9) -> bool:
+        """Whether `exact_limit_violations` finds none, without building its report."""
+        if self.coefficients.shape[1] != 4:
+            return self._within_sampled(position_limit_rad, velocity_limit_radps, tolerance)
+        return self._within_exactly(position_limit_rad, velocity_limit_radps, tolerance)
+
     def exact_limit_violations(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9):
         """`limit_violations` for position and velocity, exact for piecewise
         cubics (the cubic Hermite, Ruckig's segments): each piece's extremes

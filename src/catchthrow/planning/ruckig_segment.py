@@ -454,6 +454,9 @@ class RuckigPlayback:
                 return False
         return True
 
+    def within_limits(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9) -> bool:
+        return self.within_rated_limits(position_limit_rad, velocity_limit_radps, tolerance)
+
     def exact_limit_violations(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9):
         """As `_PiecewisePolynomial.exact_limit_violations`: none when the
         profiles are within the limits, else the cubic pieces' report."""

@@ -126,11 +126,13 @@ def throw_velocity_limit_radps(scenario) -> np.ndarray:
     return VELOCITY_LIMIT_RADPS
 
 
-def classify_violations(order: str, t_c, q_c, fixed: FixedRelease, violations, velocity_limit_radps=VELOCITY_LIMIT_RADPS) -> FailureReason:
+def classify_violations(
+    order: str, t_c, q_c, fixed: FixedRelease, violations, velocity_limit_radps=VELOCITY_LIMIT_RADPS
+) -> FailureReason:
     if any(v.kind == "position" for v in violations):
         return FailureReason.CONFIG_MISMATCH
     from_rest = uct_trajectory(order, t_c, q_c, np.zeros(7), fixed)
-    if from_rest.limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps):
+    if not from_rest.within_limits(POSITION_LIMIT_RAD, velocity_limit_radps):
         return FailureReason.CONFIG_MISMATCH
     return FailureReason.JOINT_VELOCITY_LIMIT
 
@@ -145,8 +147,15 @@ def plan_uct_throw(
         traj, t_r = uct_segment(order, t_c_s, q_c, qd_c, fixed, qdd_c)
     except ruckig_segment.RuckigUnsolved as e:
         return ThrowRejected(FailureReason.CONFIG_MISMATCH, str(e), [])
-    violations = traj.limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps)
-    if violations:
+    # The exact check decides (a cubic's extremes; the quintic's samples;
+    # Ruckig's phases), without building a report: about a fifth of the
+    # cubic's sampled check. A refused throw is reported from the samples, as
+    # before; with the exact excess where the samples miss it (a peak
+    # between two of them).
+    if not traj.within_limits(POSITION_LIMIT_RAD, velocity_limit_radps):
+        violations = traj.limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps) or traj.exact_limit_violations(
+            POSITION_LIMIT_RAD, velocity_limit_radps
+        )
         reason = classify_violations(order, t_c_s, q_c, fixed, violations, velocity_limit_radps)
         return ThrowRejected(reason, _describe(violations), violations)
     return ThrowPlan(
