@@ -91,12 +91,13 @@ def _grid(offset_s: float) -> float:
 
 def _ruckig_release(q_c, qd_c, qdd_c, q_r, qd_r):
     """Ruckig's segment to (q_r, q̇_r), or None when it has none or leaves
-    the position limits."""
+    the rated limits (checked from its phases, as the transition checks it:
+    Ruckig's own position extremes can miss a minimum)."""
     try:
         traj = ruckig_segment.to_release(q_c, qd_c, qdd_c, q_r, qd_r)
     except ruckig_segment.RuckigUnsolved:
         return None
-    return traj if ruckig_segment.within_position_limits(traj) else None
+    return traj if ruckig_segment.within_rated(traj) else None
 
 
 def _duration(traj) -> float:

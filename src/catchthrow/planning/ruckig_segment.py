@@ -376,6 +376,12 @@ def _trajectory_within_rated(traj: Trajectory, position_limit, velocity_limit, t
     return True
 
 
+def within_rated(traj: Trajectory) -> bool:
+    """Whether one Ruckig trajectory stays within the rated positions and
+    joint speeds (from its phases, as the transition's check)."""
+    return _trajectory_within_rated(traj, _RATED_POSITION, _RATED_VELOCITY, 1e-9)
+
+
 class RuckigPlayback:
     """Ruckig trajectories played back to back from `t_start_s` (a throw:
     to the release, then to rest).
