@@ -6,8 +6,8 @@ Usage:
 
 Prints p50/p99/max per planner × order (uct, uct_library, uct_online with
 cubic / quintic / ruckig, sequential cubic), the cubic build and check
-alone, and the share of samples whose throw passes the limit check; Ruckig alone on the fixed release's boundary
-problem beside them. The samples are the design's catch states perturbed
+alone, and the share of samples whose throw passes the limit check; Ruckig
+alone on the fixed release's boundary problem beside them. The samples are the design's catch states perturbed
 (0.05 rad, 5 % of rated speed), seeded by the scenario. With
 --busy_workers N, N trial workers run an experiment beside the benchmark
 for its whole duration (the condition the paper's 5 ms budget must hold in).
@@ -58,7 +58,8 @@ def _evict_caches() -> None:
     _EVICT += 1.0
 
 
-def _time(plan_fn, samples, cold: bool = False):
+def _time(plan_fn, samples, cold: bool = False, passed=lambda plan: isinstance(plan, ThrowPlan)):
+    """(times in ms, how many results `passed`)."""
     times, ok = [], 0
     for q_c, qd_c in samples:
         if cold:
@@ -66,7 +67,7 @@ def _time(plan_fn, samples, cold: bool = False):
         t0 = time.perf_counter()
         plan = plan_fn(q_c, qd_c)
         times.append(time.perf_counter() - t0)
-        ok += isinstance(plan, ThrowPlan)
+        ok += bool(passed(plan))
     return np.array(times) * 1e3, ok
 
 
@@ -126,15 +127,12 @@ def main():
         _row("sequential cubic", t, ok, len(samples))
         # The cubic build and check alone (uct's segment and its exact limit
         # check, no report or classification of a rejected throw).
-        times, ok = [], 0
-        for q_c, qd_c in samples:
-            if args.cold:
-                _evict_caches()
-            t0 = time.perf_counter()
+        def build_and_check(q_c, qd_c):
             traj, _ = uct_segment("cubic", 0.0, q_c, qd_c, fixed)
-            ok += traj.within_limits(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
-            times.append(time.perf_counter() - t0)
-        _row("cubic build + check", np.array(times) * 1e3, ok, len(samples))
+            return traj.within_limits(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+
+        t, ok = _time(build_and_check, samples, args.cold, passed=bool)
+        _row("cubic build + check", t, ok, len(samples))
         # Ruckig alone, on the fixed release's boundary problem (no conversion, no check).
         q_r, qd_r = np.array(fixed.release.q_r_rad), np.array(fixed.release.qd_r_radps)
         times, durations = [], []

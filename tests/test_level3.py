@@ -96,7 +96,7 @@ def test_ruckig_profile_check_agrees_with_the_exact_cubic_check(design):
     rng = np.random.default_rng(3)
     for traj in throws:
         for scale in (1.0, 0.9, 0.8):
-            fast = traj.within_rated_limits(POSITION_LIMIT_RAD, scale * VELOCITY_LIMIT_RADPS)
+            fast = traj.within_limits(POSITION_LIMIT_RAD, scale * VELOCITY_LIMIT_RADPS)
             exact = not traj.pieces.exact_limit_violations(POSITION_LIMIT_RAD, scale * VELOCITY_LIMIT_RADPS)
             assert fast == exact
             outcomes.add(fast)
@@ -116,7 +116,7 @@ def test_ruckig_profile_check_does_not_trust_ruckigs_position_extrema(design):
         in_first = [v for v in violations if v.kind == "position" and v.t_s < first.duration]
         if ruckig_segment.within_position_limits(first) and in_first:
             missed += 1
-            assert not traj.within_rated_limits(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
+            assert not traj.within_limits(POSITION_LIMIT_RAD, VELOCITY_LIMIT_RADPS)
     assert missed >= 1
 
 

@@ -7,9 +7,9 @@ zero velocity and acceleration, wherever that leaves it).
 
 A throw is a `RuckigPlayback`: the two Ruckig trajectories back to back,
 evaluated at a time by Ruckig itself (what the simulator asks every step),
-and checked against the rated limits from Ruckig's own profiles at the
-transition (`within_rated_limits`: position extremes from Ruckig, velocity
-extremes from each joint's phases, no conversion). Everything else (arrays
+and checked against the limits from Ruckig's own profiles at the transition
+(`within_limits`: each joint's position and velocity extremes from its
+phases, no conversion). Everything else (arrays
 of times, reports of a violation, a release trim) uses its exact piecewise
 cubic (`pieces`), converted on first use: every joint's jerk is constant
 between its own profile's breakpoints, so on the union of all joints'
@@ -294,16 +294,20 @@ def _rest(q_r: tuple[float, ...], qd_r: tuple[float, ...]) -> tuple[Trajectory, 
     """(`to_rest`, whether it stays within the rated limits), once per release
     state (the fixed release's and the library's recur every catch)."""
     traj = to_rest(q_r, qd_r)
-    return traj, _trajectory_within_rated(traj, _RATED_POSITION, _RATED_VELOCITY, 1e-9)
+    return traj, within_rated(traj)
 
 
-def ruckig_throw(t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, first: Trajectory | None = None):
+def ruckig_throw(
+    t_c_s: float, q_c, qd_c, qdd_c, q_r, qd_r, first: Trajectory | None = None, first_within_rated: bool | None = None
+):
     """(RuckigPlayback, t_r): catch state → release state → rest, time-optimal
-    (`first`: `to_release` of these states, when the caller has solved it)."""
+    (`first`: `to_release` of these states, when the caller has solved it;
+    `first_within_rated`: what `within_rated` said of it, when the caller
+    has checked it)."""
     if first is None:
         first = to_release(q_c, qd_c, qdd_c, q_r, qd_r)
     rest, rest_within = _rest(tuple(np.asarray(q_r, float).tolist()), tuple(np.asarray(qd_r, float).tolist()))
-    return RuckigPlayback(t_c_s, (first, rest), (None, rest_within)), t_c_s + first.duration
+    return RuckigPlayback(t_c_s, (first, rest), (first_within_rated, rest_within)), t_c_s + first.duration
 
 
 _RATED_POSITION = tuple(POSITION_LIMIT_RAD.tolist())
@@ -349,7 +353,7 @@ def _phases_within_position(durations, jerks, accelerations, velocities, positio
     return True
 
 
-def _trajectory_within_rated(traj: Trajectory, position_limit, velocity_limit, tolerance: float) -> bool:
+def _trajectory_within(traj: Trajectory, position_limit, velocity_limit, tolerance: float) -> bool:
     """Whether one Ruckig trajectory stays within position and velocity
     limits, from each joint's phases of constant jerk (brake and acceleration
     pre-phases included): positions at the phase boundaries and velocity
@@ -379,7 +383,7 @@ def _trajectory_within_rated(traj: Trajectory, position_limit, velocity_limit, t
 def within_rated(traj: Trajectory) -> bool:
     """Whether one Ruckig trajectory stays within the rated positions and
     joint speeds (from its phases, as the transition's check)."""
-    return _trajectory_within_rated(traj, _RATED_POSITION, _RATED_VELOCITY, 1e-9)
+    return _trajectory_within(traj, _RATED_POSITION, _RATED_VELOCITY, 1e-9)
 
 
 class RuckigPlayback:
@@ -422,19 +426,19 @@ class RuckigPlayback:
     def coefficients(self) -> np.ndarray:
         return self.pieces.coefficients
 
-    def _at(self, t_s: float, derivative: int) -> np.ndarray:
+    def _at_time(self, t_s: float):
+        """Ruckig's (position, velocity, acceleration) lists at one time, clamped to the trajectory."""
         t = min(max(float(t_s), self.start_time_s), self.end_time_s)
         k = max(bisect.bisect_right(self._starts, t) - 1, 0)
         part = self._parts[k]
-        local = min(max(t - self._starts[k], 0.0), part.duration)
-        return np.array(part.at_time(local)[derivative])
+        return part.at_time(min(max(t - self._starts[k], 0.0), part.duration))
+
+    def _at(self, t_s: float, derivative: int) -> np.ndarray:
+        return np.array(self._at_time(t_s)[derivative])
 
     def state(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
         """(q(t), q̇(t)) at one time, from one Ruckig evaluation."""
-        t = min(max(float(t_s), self.start_time_s), self.end_time_s)
-        k = max(bisect.bisect_right(self._starts, t) - 1, 0)
-        part = self._parts[k]
-        p, v, _ = part.at_time(min(max(t - self._starts[k], 0.0), part.duration))
+        p, v, _ = self._at_time(t_s)
         return np.array(p), np.array(v)
 
     def position(self, t_s):
@@ -446,7 +450,7 @@ class RuckigPlayback:
     def acceleration(self, t_s):
         return self._at(t_s, 2) if np.ndim(t_s) == 0 else self.pieces.acceleration(t_s)
 
-    def within_rated_limits(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9) -> bool:
+    def within_limits(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9) -> bool:
         """Whether every part stays within these limits (from Ruckig's profiles;
         a part already checked against the rated limits is not checked again)."""
         position_limit = tuple(np.asarray(position_limit_rad, float).tolist())
@@ -455,18 +459,15 @@ class RuckigPlayback:
         for part, known in zip(self._parts, self._parts_within, strict=True):
             within = known if rated and known is not None else None
             if within is None:
-                within = _trajectory_within_rated(part, position_limit, velocity_limit, tolerance)
+                within = _trajectory_within(part, position_limit, velocity_limit, tolerance)
             if not within:
                 return False
         return True
 
-    def within_limits(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9) -> bool:
-        return self.within_rated_limits(position_limit_rad, velocity_limit_radps, tolerance)
-
     def exact_limit_violations(self, position_limit_rad, velocity_limit_radps, tolerance: float = 1e-9):
         """As `_PiecewisePolynomial.exact_limit_violations`: none when the
         profiles are within the limits, else the cubic pieces' report."""
-        if self.within_rated_limits(position_limit_rad, velocity_limit_radps, tolerance):
+        if self.within_limits(position_limit_rad, velocity_limit_radps, tolerance):
             return []
         return self.pieces.exact_limit_violations(position_limit_rad, velocity_limit_radps, tolerance)
 

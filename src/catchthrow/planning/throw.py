@@ -92,11 +92,15 @@ def throw_segment(
     Hermite orders: knots at t_c, t_c + release_offset_s and t_c +
     final_offset_s (eqs. 3–9). `ruckig`: time-optimal from (q_c, q̇_c, q̈_c),
     so t_r is Ruckig's and the offsets are not used (`ruckig_release`: its
-    segment to the release state, when already solved for this state).
+    segment to the release state, when already solved for this state and
+    found within the rated limits: `online_release` makes them so).
     """
     if order == "ruckig":
         qdd_c = np.zeros(7) if qdd_c is None else qdd_c
-        return ruckig_segment.ruckig_throw(t_c_s, q_c, qd_c, qdd_c, q_r, qd_r, first=ruckig_release)
+        return ruckig_segment.ruckig_throw(
+            t_c_s, q_c, qd_c, qdd_c, q_r, qd_r, first=ruckig_release,
+            first_within_rated=None if ruckig_release is None else True,
+        )
     traj = throw_trajectory(TRAJECTORY_ORDERS[order], t_c_s, q_c, qd_c, q_r, qd_r, release_offset_s, final_offset_s)
     return traj, t_c_s + release_offset_s
 

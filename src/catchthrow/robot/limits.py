@@ -24,6 +24,8 @@ ACCELERATION_LIMIT_RADPS2 = np.deg2rad([300.0, 300.0, 350.0, 350.0, 450.0, 450.0
 # max_torque_ratio) stays below rated with them. Jerk: that acceleration
 # reached in 50 ms.
 THROW_SPEED_FRACTION = 0.95
+THROW_ACCELERATION_LIMIT_RADPS2 = 4.0 * ACCELERATION_LIMIT_RADPS2
+THROW_JERK_LIMIT_RADPS3 = THROW_ACCELERATION_LIMIT_RADPS2 / 0.05
 
 # The dynamic fidelity checks a throw's reference against this share of
 # rated joint speed: there the joints follow the reference under inverse-
@@ -32,5 +34,3 @@ THROW_SPEED_FRACTION = 0.95
 # joint 6 of seed 340 at 1.0025 x rated from a reference at 0.9947), and it
 # is the simulated joint that must stay within the data sheet.
 DYNAMIC_THROW_SPEED_FRACTION = 0.98
-THROW_ACCELERATION_LIMIT_RADPS2 = 4.0 * ACCELERATION_LIMIT_RADPS2
-THROW_JERK_LIMIT_RADPS3 = THROW_ACCELERATION_LIMIT_RADPS2 / 0.05
