@@ -70,11 +70,43 @@ class ThrowPlan:
     p_G_ball_m: np.ndarray = field(default_factory=lambda: kinematics.P_GB_M.copy())
 
 
-@dataclass(frozen=True)
 class ThrowRejected:
-    reason: FailureReason
-    message: str
-    violations: list[LimitViolation]
+    """A refused throw: why (`reason`, `message`, the `violations`).
+
+    The refusal is decided at the transition; its explanation (which limits
+    the segment exceeds, the failure class, which takes a second segment from
+    rest) is diagnosis, not a decision. Given as `explain`, a callable
+    returning (reason, message, violations), it is worked out when first
+    read: after the transition's latency is measured."""
+
+    __slots__ = ("_explain", "_explained")
+
+    def __init__(self, reason=None, message: str = "", violations=(), *, explain=None):
+        if (reason is None) == (explain is None):
+            raise ValueError("ThrowRejected takes a reason or an explain callable")
+        self._explain = explain
+        self._explained = None if explain is not None else (reason, message, list(violations))
+
+    def _explanation(self) -> tuple[FailureReason, str, list[LimitViolation]]:
+        if self._explained is None:
+            reason, message, violations = self._explain()
+            self._explained, self._explain = (reason, message, list(violations)), None
+        return self._explained
+
+    @property
+    def reason(self) -> FailureReason:
+        return self._explanation()[0]
+
+    @property
+    def message(self) -> str:
+        return self._explanation()[1]
+
+    @property
+    def violations(self) -> list[LimitViolation]:
+        return self._explanation()[2]
+
+    def __repr__(self) -> str:
+        return f"ThrowRejected({self.reason!r}, {self.message!r})"
 
 
 def _describe(violations: list[LimitViolation]) -> str:
@@ -157,11 +189,15 @@ def plan_uct_throw(
     # before; with the exact excess where the samples miss it (a peak
     # between two of them).
     if not traj.within_limits(POSITION_LIMIT_RAD, velocity_limit_radps):
-        violations = traj.limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps) or traj.exact_limit_violations(
-            POSITION_LIMIT_RAD, velocity_limit_radps
-        )
-        reason = classify_violations(order, t_c_s, q_c, fixed, violations, velocity_limit_radps)
-        return ThrowRejected(reason, _describe(violations), violations)
+
+        def explain():
+            violations = traj.limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps) or (
+                traj.exact_limit_violations(POSITION_LIMIT_RAD, velocity_limit_radps)
+            )
+            reason = classify_violations(order, t_c_s, q_c, fixed, violations, velocity_limit_radps)
+            return reason, _describe(violations), violations
+
+        return ThrowRejected(explain=explain)
     return ThrowPlan(
         trajectory=traj,
         t_start_s=t_c_s,
@@ -266,14 +302,17 @@ def _no_library_choice(order: str, q_c, qd_c, qdd_c, library) -> ThrowRejected:
     """No nearby release suits the measured state: blame the catch velocity
     (`joint_velocity_limit`) if some entry would suit the same configuration
     at rest, else the configuration (`config_mismatch`)."""
-    at_rest = online_release.library_choice(library, order, q_c, np.zeros(7), np.zeros(7))
-    reason = FailureReason.JOINT_VELOCITY_LIMIT if at_rest is not None else FailureReason.CONFIG_MISMATCH
-    return ThrowRejected(
-        reason,
-        f"none of the {online_release.LIBRARY_CANDIDATES} nearest of {len(library)} library release states "
-        "is within the limits from the measured catch state",
-        [],
-    )
+
+    def explain():
+        at_rest = online_release.library_choice(library, order, q_c, np.zeros(7), np.zeros(7))
+        reason = FailureReason.JOINT_VELOCITY_LIMIT if at_rest is not None else FailureReason.CONFIG_MISMATCH
+        message = (
+            f"none of the {online_release.LIBRARY_CANDIDATES} nearest of {len(library)} library release states "
+            "is within the limits from the measured catch state"
+        )
+        return reason, message, []
+
+    return ThrowRejected(explain=explain)
 
 
 def plan_level3_throw(scenario, design: ThrowDesign, t_c_s: float, q_c, qd_c, qdd_c) -> ThrowPlan | ThrowRejected:
