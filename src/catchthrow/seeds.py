@@ -16,14 +16,18 @@ reordering changes every record):
 - `camera_noise`: the depth noise, per frame;
 - `tactile_noise`: the finger pads' noise, per step;
 - `design_selector`: the grasp selector's draws for the offline design's launches;
-- `release_starts`: the release optimisers' random starts (feasibility, design).
+- `release_starts`: the release optimisers' random starts (feasibility, design);
+- `t_c_state_noise`: the noise on the joint state the throw is planned from
+  (`throw.state_noise_*`), once per trial.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-CONSUMERS = ("launcher", "grasp_selector", "camera_noise", "tactile_noise", "design_selector", "release_starts")
+CONSUMERS = (
+    "launcher", "grasp_selector", "camera_noise", "tactile_noise", "design_selector", "release_starts", "t_c_state_noise",
+)
 
 
 def seed_sequence(consumer: str, scenario_seed: int, trial_seed: int, *index: int) -> np.random.SeedSequence:

@@ -37,6 +37,8 @@ class Allowed:
 
     def describe(self) -> str:
         u = f" {self.unit}" if self.unit else ""
+        if self.kind == "choice" and all(isinstance(c, bool) for c in self.choices):
+            return "true or false"
         if self.kind == "choice":
             return " or ".join(repr(c) for c in self.choices) if len(self.choices) <= 2 else ", ".join(
                 repr(c) for c in self.choices
@@ -70,6 +72,11 @@ def interval(default: list, low, high, unit: str = ""):
 
 def one_of(default: str, *others: str):
     return _declared(default, Allowed("choice", choices=(default, *others)))
+
+
+def switch(default: bool):
+    """true or false."""
+    return _declared(default, Allowed("choice", choices=(default, not default)))
 
 
 def vector3(default: list, unit: str):
@@ -150,6 +157,34 @@ class Ball:
     radius_m: float = bounded(0.035, 0.01, 0.1, "m")
     mass_kg: float = bounded(0.058, 0.001, 1.0, "kg")
     restitution: float = bounded(0.75, 0.0, 1.0)
+
+
+@dc.dataclass
+class Flight:
+    """The air the ball flies through (paper §7 (ii); catchthrow/aerodynamics.py
+    gives the model and the sources of its numbers). Off by default: the
+    paper's flight is eq. (11), gravity alone.
+
+    Args:
+        drag: quadratic drag −½ ρ C_d A |v| v on the ball body in the
+            simulation, from launch to landing. The throw is still aimed by
+            eq. (11) and the predictor flies its estimate by eq. (11) unless
+            `perception.model_drag`, so the landing error is what the drag
+            does to a drag-free plan.
+        drag_coefficient: C_d (a tennis ball: about 0.55).
+        air_density_kgpm3: ρ (air at 20 °C: 1.2).
+        magnus: the Magnus force of a spinning ball, ½ ρ C_L A |v|² along
+            ω × v (C_L from Stepanek's fit). The released ball spins as the
+            hand did at t_r.
+        spin_radps: the launch spin ω (world frame, rad/s; a tennis
+            launcher's wheels give up to a few hundred). Needs `magnus`.
+    """
+
+    drag: bool = switch(False)
+    drag_coefficient: float = bounded(0.55, 0.0, 2.0, low_open=True)
+    air_density_kgpm3: float = bounded(1.2, 0.0, 2.0, "kg/m³", low_open=True)
+    magnus: bool = switch(False)
+    spin_radps: list[float] = vector3([0.0, 0.0, 0.0], "rad/s")
 
 
 @dc.dataclass
@@ -280,6 +315,14 @@ class Throw:
             joint velocity for where the finger pads sense the ball
             (planning/release_trim.py); "none" releases as planned for p_GB
             (eq. 10).
+        state_delay_s: `dynamic` fidelity: the joint state (q_c, q̇_c) the
+            throw is planned from at t_c was measured this long before t_c
+            (paper §7 (i)); the plant's true state has moved on, and the
+            controller meets the throw's reference from where the arm really
+            is. A whole number of `simulation.plant_time_step_s`.
+        state_noise_position_std_rad, state_noise_velocity_std_radps:
+            `dynamic` fidelity: Gaussian noise (per joint) on that measured
+            state, from the trial's seed.
     """
 
     planner: str = one_of("uct", "uct_library", "uct_online", "sequential")
@@ -289,6 +332,9 @@ class Throw:
     release_speed_fraction_max: float = bounded(0.95, 0.0, 1.0, low_open=True)
     sequential_rest_s: float = bounded(0.300, 0.0, 5.0, "s")
     release_trim: str = one_of("tactile", "none")
+    state_delay_s: float = bounded(0.0, 0.0, 0.2, "s")
+    state_noise_position_std_rad: float = bounded(0.0, 0.0, 0.1, "rad")
+    state_noise_velocity_std_radps: float = bounded(0.0, 0.0, 1.0, "rad/s")
 
 
 @dc.dataclass
@@ -310,6 +356,9 @@ class Perception:
         min_detections: frames with the ball before any prediction.
         usable_position_std_m: a prediction is published once its predicted
             position 0.3 s ahead is this certain (RMS σ over x, y, z).
+        model_drag: the predictor knows the ball's drag (`flight.drag`'s
+            model): it fits and flies its estimate under gravity and drag
+            rather than by eq. (11). It knows nothing of spin.
     """
 
     mode: str = one_of("camera", "ground_truth")
@@ -324,6 +373,7 @@ class Perception:
     depth_noise_std_m: float = bounded(0.003, 0.0, 0.1, "m")
     min_detections: int = bounded(4, 2, 100)
     usable_position_std_m: float = bounded(0.02, 0.0, 1.0, "m", low_open=True)
+    model_drag: bool = switch(False)
 
 
 @dc.dataclass
@@ -371,6 +421,7 @@ class Scenario:
     launcher: Launcher = dc.field(default_factory=Launcher)
     target: Target = dc.field(default_factory=Target)
     ball: Ball = dc.field(default_factory=Ball)
+    flight: Flight = dc.field(default_factory=Flight)
     gripper: Gripper = dc.field(default_factory=Gripper)
     catch: Catch = dc.field(default_factory=Catch)
     throw: Throw = dc.field(default_factory=Throw)

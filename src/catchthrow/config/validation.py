@@ -130,7 +130,35 @@ def _cross_field_checks(s: Scenario, check_reach: bool) -> None:
         not (Th.planner == "sequential" and Th.order == "ruckig"), "throw.order", Th.order,
         "cubic or quintic with planner sequential (ruckig serves the uct planners)",
     )
+    kinematic = s.simulation.fidelity == "kinematic"
+    for key, value in (
+        ("throw.state_delay_s", Th.state_delay_s),
+        ("throw.state_noise_position_std_rad", Th.state_noise_position_std_rad),
+        ("throw.state_noise_velocity_std_radps", Th.state_noise_velocity_std_radps),
+    ):
+        # The kinematic fidelity writes the planned state into the plant from
+        # t_c: a throw planned from a late or noisy state would move the arm
+        # there in one step.
+        _require(
+            not (kinematic and value > 0), key, value,
+            "0 with simulation.fidelity kinematic (a late or noisy t_c state needs the torque-driven arm: "
+            "simulation: {fidelity: dynamic})",
+        )
+    steps = Th.state_delay_s / s.simulation.plant_time_step_s
+    _require(
+        abs(steps - round(steps)) < 1e-6, "throw.state_delay_s", Th.state_delay_s,
+        f"a whole number of simulation.plant_time_step_s ({s.simulation.plant_time_step_s} s)",
+    )
+    F = s.flight
+    _require(
+        F.magnus or not any(F.spin_radps), "flight.spin_radps", F.spin_radps,
+        "[0, 0, 0] unless flight.magnus is true (without the Magnus force a spin does not change the flight)",
+    )
     P = s.perception
+    _require(
+        not (P.model_drag and not F.drag), "perception.model_drag", P.model_drag,
+        "false unless flight.drag is true (there is no drag to know about)",
+    )
     _require(
         math.dist(P.camera_position_m, P.camera_look_at_m) > 0.1, "perception.camera_look_at_m", P.camera_look_at_m,
         "at least 0.1 m from camera_position_m",

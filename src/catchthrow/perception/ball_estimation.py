@@ -24,12 +24,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from catchthrow.aerodynamics import drag_flight_state
 from catchthrow.physics import GRAVITY_MPS2
 
 BALL_HUE_DEG = (50.0, 95.0)
 BALL_MIN_SATURATION = 0.45
 BALL_MIN_VALUE = 0.25
 MIN_BALL_POINTS = 8
+# Fixed-point iterations of the drag-aware fit (BallisticEstimator): each cuts the
+# error of the last about 20-fold; after 4 it is ~1e-6 m/s on noiseless data.
+DRAG_FIT_ITERATIONS = 4
 
 
 def hue_saturation_value(rgb_u8: np.ndarray):
@@ -109,9 +113,18 @@ def fit_sphere_center(points_m: np.ndarray, camera_position_m, radius_m: float, 
 
 @dataclass
 class BallisticEstimator:
-    """Least-squares ballistic state from (t, position, σ) measurements."""
+    """Least-squares ballistic state from (t, position, σ) measurements.
+
+    With `drag_per_m` k > 0 (`perception.model_drag`) the path is gravity and
+    drag k |v| v: the fit is linear in (p_0, v_0) once the drag's own
+    displacement d(τ) is known, and d depends only weakly on the state, so it
+    is iterated: fit, fly the fit with and without drag, take d off the
+    measurements, fit again (`DRAG_FIT_ITERATIONS`; the change in the state
+    after the last one is far below the measurement noise).
+    """
 
     measurements: list = field(default_factory=list)  # [(t_s, p_m (3,), sigma_m)]
+    drag_per_m: float = 0.0
 
     def add(self, t_s: float, position_m, sigma_m: float) -> None:
         self.measurements.append((float(t_s), np.asarray(position_m, float), float(sigma_m)))
@@ -139,6 +152,10 @@ class BallisticEstimator:
             return None
         cov2 = np.linalg.inv(AtWA)
         X = cov2 @ (A.T @ (w[:, None] * Y))  # (2, 3): rows p_0, v_0
+        for _ in range(DRAG_FIT_ITERATIONS if self.drag_per_m else 0):
+            with_drag, _ = drag_flight_state(X[0], X[1], tau, self.drag_per_m)
+            without = X[0][None, :] + X[1][None, :] * tau[:, None] + 0.5 * GRAVITY_MPS2[None, :] * tau[:, None] ** 2
+            X = cov2 @ (A.T @ (w[:, None] * (Y - (with_drag - without))))
         cov = np.zeros((6, 6))
         for i in range(3):
             cov[np.ix_([i, 3 + i], [i, 3 + i])] = cov2

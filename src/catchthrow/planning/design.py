@@ -99,6 +99,11 @@ NOT_DESIGN_INPUTS = frozenset(
         "throw.planner",  # the design is the uct one; `sequential` throws to the same release state
         "throw.sequential_rest_s",
         "throw.release_trim",  # corrects a trial's throw for the sensed hold point, after the design
+        "throw.state_delay_s",  # what the trial's planner measures at t_c
+        "throw.state_noise_position_std_rad",
+        "throw.state_noise_velocity_std_radps",
+        "flight",  # the design flies the ball by eq. (11): drag and spin act in the trial
+        "perception.model_drag",
         "perception.mode",  # the design plans from the launch state seen `perception.delay_s` late
         "perception.camera_position_m",
         "perception.camera_look_at_m",

@@ -47,6 +47,10 @@ class FsmState:
     q_c: np.ndarray | None = None
     qd_c: np.ndarray | None = None
     transition_latency_s: float | None = None
+    # With throw.state_delay_s / state_noise: how far the state the throw was
+    # planned from (q_c, q̇_c above) is from the plant's true state at t_c (max over the joints).
+    t_c_state_error_rad: float | None = None
+    t_c_state_error_radps: float | None = None
     throw: ThrowPlan | None = None
     catch_plan: CatchPlan | None = None  # the catch plan in force at t_c
     failure: FailureReason | None = None

@@ -32,6 +32,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from catchthrow.aerodynamics import BallAerodynamics, landing_with_aerodynamics
 from catchthrow.config import Scenario
 from catchthrow.planning import ballistics
 from catchthrow.reporting import stats
@@ -376,15 +377,23 @@ def palm_tilt_lines(records: list[dict]) -> list[str]:
     return ["", "Palm tilt from facing the oncoming ball, at the catch: " + "; ".join(parts) + "."]
 
 
-def eq11_landing_residual_m(records: list[dict], ball_radius_m: float) -> tuple[float, int]:
-    """(max |recorded landing − eq. 11 from the recorded release|, how many) over landed trials."""
+def eq11_landing_residual_m(records: list[dict], ball_radius_m: float, air: BallAerodynamics | None = None):
+    """(max |recorded landing − eq. 11 from the recorded release|, how many) over landed trials.
+    With `air` (drag or Magnus on) the flight model is integrated from the release instead."""
     worst, n = 0.0, 0
     for r in records:
         rel, land = r.get("release"), r.get("landing")
         if not rel or not land or rel.get("ball_velocity_mps") is None or r.get("target_m") is None:
             continue
         z = float(r["target_m"][2]) + ball_radius_m
-        point, _ = ballistics.landing(rel["p_r_m"], rel["ball_velocity_mps"], z)
+        if air is not None and air.active:
+            spin = rel.get("ball_angular_velocity_radps") or [0.0, 0.0, 0.0]
+            hit = landing_with_aerodynamics(air, rel["p_r_m"], rel["ball_velocity_mps"], spin, z)
+            if hit is None:
+                continue
+            point = hit[0]
+        else:
+            point, _ = ballistics.landing(rel["p_r_m"], rel["ball_velocity_mps"], z)
         worst = max(worst, float(np.linalg.norm(np.asarray(point) - np.asarray(land["point_m"]))))
         n += 1
     return worst, n
@@ -834,11 +843,17 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
     lines += ["", "Further metrics:", ""]
     lines += _further(s)
     radius_m = (scen or Scenario()).ball.radius_m
-    residual, n_checked = eq11_landing_residual_m(records, radius_m)
+    air = BallAerodynamics.of_scenario(scen or Scenario())
+    residual, n_checked = eq11_landing_residual_m(records, radius_m, air)
     if n_checked:
+        model = (
+            "eq. (11)" if not air.active
+            else "the flight model (gravity" + (", drag" if air.drag else "") + (", Magnus" if air.magnus else "")
+            + "; catchthrow/aerodynamics.py)"
+        )
         lines += [
             "",
-            f"Every landing checked against eq. (11) re-integrated from its recorded release state "
+            f"Every landing checked against {model} re-integrated from its recorded release state "
             f"(ball centre reaching z_target + r): largest difference {residual * 1000:.2e} mm over "
             f"{n_checked} landings.",
         ]

@@ -11,6 +11,8 @@ chain (systems/camera.py, systems/ball_tracker.py) is the predictor; with
 ball state feeds the ground-truth predictor and nothing else: the grasp
 selector and the planner see the ball only through the published prediction
 (the monitor, the trace and the metrics read the truth, outside the diagram).
+With `flight.drag` or `flight.magnus` the air's force on the ball
+(systems/ball_aerodynamics.py) goes into the plant's applied-force input.
 """
 
 from __future__ import annotations
@@ -20,14 +22,16 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import Saturation
+from pydrake.systems.primitives import DiscreteTimeDelay, Saturation
 
+from catchthrow.aerodynamics import BallAerodynamics
 from catchthrow.config import Scenario
 from catchthrow.planning.design import ThrowDesign
 from catchthrow.planning.throw import throw_speed_ratio_fn
 from catchthrow.robot import kinematics, models
 from catchthrow.robot.control_plant import make_control_plant
 from catchthrow.robot.limits import TORQUE_LIMIT_NM
+from catchthrow.systems.ball_aerodynamics import BallAerodynamicForce
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
 from catchthrow.systems.ball_tracker import CameraBallTracker
 from catchthrow.systems.camera import Camera, add_camera
@@ -85,6 +89,14 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
     station = add_station(builder, scenario)
     plant = station.plant
     dt = scenario.simulation.time_step_s
+    air = BallAerodynamics.of_scenario(scenario)
+    if air.active:
+        aero = builder.AddNamedSystem(
+            "ball_aerodynamics", BallAerodynamicForce(model=air, ball_body_index=station.ball_body.index())
+        )
+        builder.Connect(plant.get_state_output_port(station.ball), aero.GetInputPort("ball_state"))
+        builder.Connect(aero.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    predictor_drag_per_m = air.predictor_drag_per_m(scenario.perception.model_drag)
 
     P = scenario.perception
     camera = None
@@ -98,12 +110,13 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
                 step_s=dt,
                 camera_position_m=P.camera_position_m,
                 seed=(scenario.random_seed, trial_seed),
+                drag_per_m=predictor_drag_per_m,
             ),
         )
         builder.Connect(camera.to_point_cloud.point_cloud_output_port(), predictor.GetInputPort("point_cloud"))
     else:
         predictor = builder.AddNamedSystem(
-            "ball_trajectory_predictor", GroundTruthBallPredictor(delay_s=P.delay_s, period_s=dt)
+            "ball_trajectory_predictor", GroundTruthBallPredictor(delay_s=P.delay_s, period_s=dt, drag_per_m=predictor_drag_per_m)
         )
         builder.Connect(plant.get_state_output_port(station.ball), predictor.GetInputPort("ball_state"))
 
@@ -129,8 +142,21 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
     builder.Connect(predictor.GetOutputPort("prediction"), selector.GetInputPort("prediction"))
 
     planner = builder.AddNamedSystem(
-        "motion_planner", MotionPlanner(scenario=scenario, design=design, q_ready_rad=design.q_ready_rad)
+        "motion_planner",
+        MotionPlanner(scenario=scenario, design=design, q_ready_rad=design.q_ready_rad, trial_seed=trial_seed),
     )
+    if scenario.throw.state_delay_s > 0:
+        # The joint state the throw is planned from, late (paper §7 (i)): a
+        # C++ delay line sampling the (dynamic fidelity's discrete) plant at
+        # its own step, so that the state is exactly `state_delay_s` old
+        # (sampled at the 1 ms control step it would be half a plant step older).
+        h = scenario.simulation.plant_time_step_s
+        late = builder.AddNamedSystem(
+            "iiwa_state_delay",
+            DiscreteTimeDelay(h, round(scenario.throw.state_delay_s / h), 2 * kinematics.NUM_JOINTS),
+        )
+        builder.Connect(plant.get_state_output_port(station.iiwa), late.get_input_port())
+        builder.Connect(late.get_output_port(), planner.GetInputPort("iiwa_state_delayed"))
     builder.Connect(predictor.GetOutputPort("prediction"), planner.GetInputPort("prediction"))
     builder.Connect(selector.GetOutputPort("catch_plan"), planner.GetInputPort("catch_plan"))
     builder.Connect(plant.get_state_output_port(station.iiwa), planner.GetInputPort("iiwa_state"))

@@ -61,6 +61,7 @@ class ReleaseEvent:
     t_s: float  # t_r as simulated (dynamic: when the fingers let go of the ball)
     ball_velocity_mps: np.ndarray  # (3,) kinematic: eq. (10), as set on the ball; dynamic: as simulated
     ball_position_m: np.ndarray | None = None  # dynamic: where the ball was when let go (kinematic: p_GB at q_r)
+    ball_angular_velocity_radps: np.ndarray | None = None  # its spin (kinematic: the hand's ω at t_r)
 
 
 @dataclass(frozen=True)
@@ -264,9 +265,12 @@ class SimulationMonitor:
                     self._tracking_error_rad = float(np.max(np.abs(q - throw.q_r_rad)))
                 if not in_contact:  # the fingers have let go: the ball flies from here
                     ball = h.station.ball_body
-                    v = self._plant.EvalBodySpatialVelocityInWorld(ctx, ball).translational()
+                    V = self._plant.EvalBodySpatialVelocityInWorld(ctx, ball)
                     p = self._plant.EvalBodyPoseInWorld(ctx, ball).translation()
-                    self._release = ReleaseEvent(t_s=float(t), ball_velocity_mps=v.copy(), ball_position_m=p.copy())
+                    self._release = ReleaseEvent(
+                        t_s=float(t), ball_velocity_mps=V.translational().copy(), ball_position_m=p.copy(),
+                        ball_angular_velocity_radps=V.rotational().copy(),
+                    )
         elif self._release is not None and in_contact and self._disturbed_t_s is None:
             self._disturbed_t_s = float(t)
         return self._land_or_go_on(fsm)
@@ -350,7 +354,9 @@ class SimulationMonitor:
         state = kinematic_ball.release_state(*_arrays(X_WG, V_WG), kinematics.P_GB_M)
         self._plant.SetFreeBodyPose(ctx, ball, RigidTransform(X_WG.rotation(), state.p_m))
         self._plant.SetFreeBodySpatialVelocity(ctx, ball, SpatialVelocity(V_WG.rotational(), state.v_mps))
-        self._release = ReleaseEvent(t_s=float(t), ball_velocity_mps=state.v_mps.copy())
+        self._release = ReleaseEvent(
+            t_s=float(t), ball_velocity_mps=state.v_mps.copy(), ball_angular_velocity_radps=V_WG.rotational().copy()
+        )
 
     def _check_landing(self):
         bp, bv, ts = self._trace["ball_p_m"], self._trace["ball_v_mps"], self._trace["t_s"]

@@ -78,9 +78,11 @@ class ReleaseRecord:
     p_r_m: Vector
     v0_planned_mps: Vector
     ball_velocity_mps: Vector
+    # The released ball's spin: recorded when the flight has the Magnus force (flight.magnus), which it steers.
+    ball_angular_velocity_radps: Vector | None = None
 
     def to_json_dict(self) -> dict:
-        return {
+        out = {
             "t_r_s": self.t_r_s,
             "q_r": _list(self.q_r),
             "qd_r": _list(self.qd_r),
@@ -88,6 +90,9 @@ class ReleaseRecord:
             "v0_planned_mps": _list(self.v0_planned_mps),
             "ball_velocity_mps": _list(self.ball_velocity_mps),
         }
+        if self.ball_angular_velocity_radps is not None:
+            out["ball_angular_velocity_radps"] = _list(self.ball_angular_velocity_radps)
+        return out
 
 
 @dataclass(frozen=True)
@@ -201,6 +206,10 @@ class TrialRecord:
     q_c: Vector | None = None
     qd_c: Vector | None = None
     transition_latency_s: float | None = None
+    # throw.state_delay_s / state_noise: max_j |q_c,j − q_j(t_c)| and |q̇_c,j − q̇_j(t_c)| between the state the
+    # throw was planned from (q_c, qd_c above) and the plant's true state (recorded only with a delay or noise).
+    t_c_state_error_rad: float | None = None
+    t_c_state_error_radps: float | None = None
     release: ReleaseRecord | None = None
     landing: LandingRecord | None = None
     landing_error_m: float | None = None
@@ -236,6 +245,11 @@ class TrialRecord:
             "q_c": _list(self.q_c),
             "qd_c": _list(self.qd_c),
             "transition_latency_s": self.transition_latency_s,
+            **(
+                {}
+                if self.t_c_state_error_rad is None
+                else {"t_c_state_error_rad": self.t_c_state_error_rad, "t_c_state_error_radps": self.t_c_state_error_radps}
+            ),
             "release": None if self.release is None else self.release.to_json_dict(),
             "landing": None if self.landing is None else self.landing.to_json_dict(),
             "target_m": _list(self.target_m),
@@ -496,6 +510,10 @@ def simulated_record(
             p_r_m=_vector(p_r),
             v0_planned_mps=_vector(v0_planned),
             ball_velocity_mps=_vector(outcome.release.ball_velocity_mps),
+            ball_angular_velocity_radps=(
+                _vector(outcome.release.ball_angular_velocity_radps)
+                if scenario.flight.magnus and outcome.release.ball_angular_velocity_radps is not None else None
+            ),
         )
         release_velocity_error = float(np.linalg.norm(np.asarray(outcome.release.ball_velocity_mps) - v0_planned))
     landing = None
@@ -530,6 +548,8 @@ def simulated_record(
         q_c=_vector(fsm.q_c),
         qd_c=_vector(fsm.qd_c),
         transition_latency_s=fsm.transition_latency_s,
+        t_c_state_error_rad=fsm.t_c_state_error_rad,
+        t_c_state_error_radps=fsm.t_c_state_error_radps,
         release=release,
         landing=landing,
         landing_error_m=landing_error_m,

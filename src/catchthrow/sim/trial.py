@@ -20,6 +20,7 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
+from catchthrow.aerodynamics import BallAerodynamics, landing_with_aerodynamics, position_with_aerodynamics
 from catchthrow.config import Scenario, dump_scenario, scenario_from_yaml
 from catchthrow.config.launcher import Launch, draw_launch
 from catchthrow.planning import ballistics
@@ -69,7 +70,7 @@ def run_trial(scenario: Scenario, seed: int, *, meshcat=None, launch: Launch | N
     half = (g.preclose_width_m if scenario.simulation.fidelity == "dynamic" else g.open_width_m) / 2
     plant.SetPositions(ctx, station.wsg, [half, half])
     plant.SetFreeBodyPose(ctx, station.ball_body, RigidTransform(launch.position_m))
-    plant.SetFreeBodySpatialVelocity(ctx, station.ball_body, SpatialVelocity(np.zeros(3), launch.velocity_mps))
+    plant.SetFreeBodySpatialVelocity(ctx, station.ball_body, SpatialVelocity(np.array(scenario.flight.spin_radps, float), launch.velocity_mps))
 
     # RK2 integrates the free ball exactly (constant acceleration), so the
     # simulated flight IS eq. (11); the arm under inverse dynamics control is
@@ -108,7 +109,13 @@ def perception_metrics(scenario: Scenario, handles, root_context, fsm: FsmState,
     if plan is not None:
         out["catch_approach_tilt_deg"] = float(plan.approach_tilt_deg)
         out["catch_motion"] = plan.motion
-        true_p = ballistics.position_at(launch.position_m, launch.velocity_mps, plan.t_intercept_s)
+        air = BallAerodynamics.of_scenario(scenario)
+        if air.active:  # the air's flight, integrated independently of the simulator
+            true_p = position_with_aerodynamics(
+                air, launch.position_m, launch.velocity_mps, scenario.flight.spin_radps, plan.t_intercept_s
+            )
+        else:
+            true_p = ballistics.position_at(launch.position_m, launch.velocity_mps, plan.t_intercept_s)
         out["intercept_prediction_error_m"] = float(np.linalg.norm(np.asarray(plan.p_intercept_m) - true_p))
     predictor = handles.predictor
     if scenario.perception.mode == "camera":
@@ -147,8 +154,16 @@ def _throw_dynamics(scenario: Scenario, throw: ThrowPlan) -> tuple[float, float]
     return gamma, peak
 
 
-def landing_from_release(record: dict, z_plane_m: float) -> np.ndarray:
-    """Eq. (11) re-integrated from the recorded release state."""
+def landing_from_release(record: dict, z_plane_m: float, scenario: Scenario | None = None) -> np.ndarray:
+    """Eq. (11) re-integrated from the recorded release state; with the
+    scenario's `flight` drag or Magnus on, its flight model integrated
+    independently of the simulator (catchthrow/aerodynamics.py), from the
+    recorded release state and spin."""
     rel = record["release"]
+    air = None if scenario is None else BallAerodynamics.of_scenario(scenario)
+    if air is not None and air.active:
+        spin = rel.get("ball_angular_velocity_radps") or [0.0, 0.0, 0.0]
+        hit = landing_with_aerodynamics(air, rel["p_r_m"], rel["ball_velocity_mps"], spin, z_plane_m)
+        return None if hit is None else hit[0]
     point, _ = ballistics.landing(rel["p_r_m"], rel["ball_velocity_mps"], z_plane_m)
     return point

@@ -1,7 +1,8 @@
 """Ball trajectory predictor (ground-truth perception).
 
 Publishes a ballistic prediction of the ball path from the TRUE ball state,
-delivered `delay_s` late (the perception latency). The camera pipeline of a
+delivered `delay_s` late (the perception latency); with `perception.model_drag`
+the path is flown with the ball's drag. The camera pipeline of a
 later issue replaces the source, not the port: output `prediction` is a
 `BallPrediction` (or None before the first detection).
 """
@@ -26,9 +27,10 @@ class _Samples(tuple):
 class GroundTruthBallPredictor(LeafSystem):
     """Input `ball_state` (free-body [quat wxyz, p, ω, v], 13); output `prediction`."""
 
-    def __init__(self, *, delay_s: float, period_s: float):
+    def __init__(self, *, delay_s: float, period_s: float, drag_per_m: float = 0.0):
         super().__init__()
         self._delay_s = delay_s
+        self._drag_per_m = drag_per_m  # > 0: the path is flown with drag (perception.model_drag)
         self._ball_state = self.DeclareVectorInputPort("ball_state", BasicVector(13))
         # Abstract state: tuple of (t, p, v) samples not yet delivered, plus the
         # latest delivered one.
@@ -60,4 +62,4 @@ class GroundTruthBallPredictor(LeafSystem):
             output.set_value(None)
             return
         t0, p0, v0 = delivered
-        output.set_value(BallPrediction(t0_s=t0, p0_m=p0, v0_mps=v0))
+        output.set_value(BallPrediction(t0_s=t0, p0_m=p0, v0_mps=v0, drag_per_m=self._drag_per_m))

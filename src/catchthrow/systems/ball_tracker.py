@@ -62,8 +62,12 @@ class TrackerState:
 
 
 class CameraBallTracker(LeafSystem):
-    def __init__(self, *, perception_cfg: Perception, ball_radius_m: float, step_s: float, camera_position_m, seed):
+    def __init__(
+        self, *, perception_cfg: Perception, ball_radius_m: float, step_s: float, camera_position_m, seed,
+        drag_per_m: float = 0.0,
+    ):
         super().__init__()
+        self._drag_per_m = drag_per_m  # > 0: the estimate is fitted and flown with drag (perception.model_drag)
         self._cfg = perception_cfg
         self._r = ball_radius_m
         self._eye = np.asarray(camera_position_m, float)
@@ -140,7 +144,7 @@ class CameraBallTracker(LeafSystem):
         s = replace(
             s, pending=tuple(m for m in s.pending if m[3] > t + 1e-9), measurements=tuple(measurements), outliers=outliers
         )
-        estimate = perception.BallisticEstimator(list(measurements)).estimate()
+        estimate = perception.BallisticEstimator(list(measurements), drag_per_m=self._drag_per_m).estimate()
         if estimate is None:
             return s
         t_ref, p0, v0, cov = estimate
@@ -151,7 +155,7 @@ class CameraBallTracker(LeafSystem):
             return s
         return replace(
             s,
-            prediction=BallPrediction(t0_s=t_ref, p0_m=p0, v0_mps=v0, covariance=cov),
+            prediction=BallPrediction(t0_s=t_ref, p0_m=p0, v0_mps=v0, covariance=cov, drag_per_m=self._drag_per_m),
             t_first_prediction_s=t if s.t_first_prediction_s is None else s.t_first_prediction_s,
         )
 

@@ -4,7 +4,9 @@ A periodic unrestricted update does the transitions; the output ports only
 evaluate what the state holds (the MIT manipulation `Planner` pattern).
 
 Inputs: `prediction` (what perception published), `catch_plan`, `iiwa_state`
-(14, measured). There is no ball-state input: the planner decides from what
+(14, measured), and with `throw.state_delay_s` > 0 `iiwa_state_delayed` (the
+same, that much late: the state the throw is planned from at t_c, with
+`throw.state_noise_*` added from the trial's seed; paper §7 (i)). There is no ball-state input: the planner decides from what
 perception published only, so the contact check of eq. (1) and the missed-ball
 check compare the prediction's ball position at the current time with the
 measured gripper point. (With ground-truth perception the prediction is the
@@ -44,6 +46,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from catchthrow import seeds
 from catchthrow.config import Scenario
 from catchthrow.planning import online_release
 from catchthrow.planning.catch import CatchPlan, NoCatch
@@ -96,7 +99,7 @@ def close_lead_s(scenario: Scenario) -> float:
 
 
 class MotionPlanner(LeafSystem):
-    def __init__(self, *, scenario: Scenario, design: ThrowDesign, q_ready_rad):
+    def __init__(self, *, scenario: Scenario, design: ThrowDesign, q_ready_rad, trial_seed: int = 0):
         super().__init__()
         self._scenario = scenario
         self._design = design
@@ -105,6 +108,12 @@ class MotionPlanner(LeafSystem):
         self._prediction = self.DeclareAbstractInputPort("prediction", AbstractValue.Make(None))
         self._catch_plan = self.DeclareAbstractInputPort("catch_plan", AbstractValue.Make(None))
         self._iiwa_state = self.DeclareVectorInputPort("iiwa_state", BasicVector(14))
+        th = scenario.throw
+        self._state_delayed = None
+        if th.state_delay_s > 0:
+            self._state_delayed = self.DeclareVectorInputPort("iiwa_state_delayed", BasicVector(14))
+        self._state_noise = (th.state_noise_position_std_rad, th.state_noise_velocity_std_radps)
+        self._state_error_seed = (scenario.random_seed, trial_seed)
         self._dynamic = scenario.simulation.fidelity == "dynamic"
         if design.library is not None:
             online_release.warm_up(design.library, scenario.throw.order)
@@ -176,12 +185,13 @@ class MotionPlanner(LeafSystem):
             # q̈_c: the catch reference's acceleration now (what the controller
             # feeds forward; the iiwa_state port carries no acceleration).
             qdd = plan.trajectory.acceleration(t) if isinstance(plan, CatchPlan) else np.zeros(7)
+            q_m, qd_m, errors = self._measured_state_at_t_c(context, q, qd)
             start = time.perf_counter()
-            throw = plan_throw(self._scenario, self._design, t, q, qd, qdd)
+            throw = plan_throw(self._scenario, self._design, t, q_m, qd_m, qdd)
             latency = time.perf_counter() - start
             fsm = fsm.enter(
-                Mode.GRASP_SUCCESS, t, t_c_s=t, q_c=q, qd_c=qd, transition_latency_s=latency,
-                catch_plan=plan, closest_approach_m=closest,
+                Mode.GRASP_SUCCESS, t, t_c_s=t, q_c=q_m, qd_c=qd_m, transition_latency_s=latency,
+                catch_plan=plan, closest_approach_m=closest, **errors,
             )
             if isinstance(throw, ThrowRejected):
                 return fsm.fail(t, throw.reason, throw.message)
@@ -200,6 +210,28 @@ class MotionPlanner(LeafSystem):
         if closest != fsm.closest_approach_m:
             return replace(fsm, closest_approach_m=closest)
         return fsm
+
+    def _measured_state_at_t_c(self, context, q, qd):
+        """(q_c, q̇_c) the throw is planned from, and (as FSM fields) how far
+        that is from the true state: the true state; or the state
+        `throw.state_delay_s` ago, plus Gaussian noise of
+        `throw.state_noise_*` (seeded by the trial)."""
+        sigma_q, sigma_qd = self._state_noise
+        if self._state_delayed is None and not (sigma_q or sigma_qd):
+            return q, qd, {}
+        q_m, qd_m = q, qd
+        if self._state_delayed is not None:
+            x = self._state_delayed.Eval(context)
+            q_m, qd_m = np.array(x[:7]), np.array(x[7:])
+        if sigma_q or sigma_qd:
+            rng = seeds.rng("t_c_state_noise", *self._state_error_seed)
+            q_m = q_m + rng.normal(0.0, sigma_q, 7) if sigma_q else q_m
+            qd_m = qd_m + rng.normal(0.0, sigma_qd, 7) if sigma_qd else qd_m
+        errors = {
+            "t_c_state_error_rad": float(np.max(np.abs(q_m - q))),
+            "t_c_state_error_radps": float(np.max(np.abs(qd_m - qd))),
+        }
+        return q_m, qd_m, errors
 
     def _dynamic_grasp(self, context, fsm: FsmState, plan, closest_m: float, t: float) -> tuple[FsmState, bool]:
         """Dynamic fidelity: start closing on time, and confirm from the

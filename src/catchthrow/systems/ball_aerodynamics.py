@@ -1,0 +1,44 @@
+"""The air on the flying ball: drag and the Magnus force (`flight.drag`,
+`flight.magnus`) applied to the plant's ball body as an external force, at
+every integrator stage, from the ball's own simulated velocity and spin
+(the model and its numbers: catchthrow/aerodynamics.py).
+
+Input `ball_state` (the free body's [quat wxyz, p, ω, v], 13, world frame);
+output `spatial_forces` (a list with one ExternallyAppliedSpatialForce at the
+ball's centre), for the plant's `applied_spatial_force` input. Added to the
+diagram only when the scenario's flight has drag or Magnus on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from catchthrow.aerodynamics import BallAerodynamics, aerodynamic_force_n
+
+
+class BallAerodynamicForce(LeafSystem):
+    def __init__(self, *, model: BallAerodynamics, ball_body_index):
+        super().__init__()
+        self._model = model
+        self._ball_body_index = ball_body_index
+        self._ball_state = self.DeclareVectorInputPort("ball_state", BasicVector(13))
+        self.DeclareAbstractOutputPort(
+            "spatial_forces",
+            lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._calc,
+        )
+
+    def force_n(self, context) -> np.ndarray:
+        x = self._ball_state.Eval(context)
+        return aerodynamic_force_n(self._model, x[10:13], x[7:10])
+
+    def _calc(self, context, output):
+        applied = ExternallyAppliedSpatialForce()
+        applied.body_index = self._ball_body_index
+        applied.p_BoBq_B = np.zeros(3)  # at the centre: the ball is a sphere, the force acts through it
+        applied.F_Bq_W = SpatialForce(np.zeros(3), self.force_n(context))
+        output.set_value([applied])
