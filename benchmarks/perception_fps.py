@@ -19,7 +19,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from catchthrow.config import load_scenario, with_overrides
 from catchthrow.config.launcher import nominal_launch
-from catchthrow.perception.ball_estimation import ball_estimation as perception
+from catchthrow.perception import ball_estimation as perception
 from catchthrow.systems.camera import add_camera
 from catchthrow.systems.station import add_station
 
