@@ -5,6 +5,8 @@ Commands:
   trial         one seeded catch-to-throw trial, with figures (and --html replay)
   experiment    N seeded trials in parallel, crash-safe, resumable
   report        Tables 3–5 and figures from a run directory
+  sweep         one experiment per setting (a grid or a list of scenario overrides), with a report
+  sweep-report  the sweep's report again, from its directory
 
 Scenarios: --scenario_file F (a YAML file of named scenarios), --scenario_name
 N (default: the shipped `default`), --scenario_text 'YAML' (inline overrides).
@@ -104,6 +106,13 @@ def _scenario(args, **overrides):
         raise BadInput(str(e)) from None
 
 
+def _add_backend_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local worker processes, or Ray tasks (needs the ray extra; default: local)")
+    p.add_argument("--address", default=None,
+                   help="--backend ray: the Ray cluster to run on (e.g. auto, HEAD:6379; default: a local instance)")
+
+
 def _seed(value: str) -> int:
     try:
         seed = int(value)
@@ -184,6 +193,48 @@ def cmd_trial(args) -> int:
     return 0
 
 
+def _check_backend(args) -> None:
+    """`--address` only with `--backend ray`, and ray installed for it (one line otherwise)."""
+    if args.backend != "ray":
+        if args.address is not None:
+            raise BadInput(f"--address: {args.address!r} needs --backend ray (it names the Ray cluster to run on)")
+        return
+    from catchthrow.runner.ray_backend import ray_module
+    from catchthrow.runner.rundir import RunDirError
+
+    try:
+        ray_module()
+    except RunDirError as e:
+        raise BadInput(str(e)) from None
+
+
+def _backend_session(args):
+    """The Ray session of `--backend ray` (connected, or a local instance
+    started, before anything is written), or nothing for the local backend."""
+    import contextlib
+
+    _check_backend(args)
+    if args.backend != "ray":
+        return contextlib.nullcontext()
+    from catchthrow.runner.ray_backend import ray_session
+
+    return ray_session(address=args.address, workers=args.workers)
+
+
+def _interrupted_exit(e: KeyboardInterrupt) -> None:
+    """Ctrl-C of a run: one line saying what was saved, exit 130."""
+    saved = getattr(e, "summary", None)
+    print(f"interrupted: {saved if saved is not None else 'finished trials are saved'}; "
+          "re-run the same command to resume", file=sys.stderr)
+    # Everything is saved (each record fsynced). Leave without the
+    # interpreter's shutdown, where the stopped pool's manager thread can
+    # print a second traceback ("Exception ignored in threading ... Bad
+    # file descriptor").
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(130)
+
+
 def cmd_experiment(args) -> int:
     from catchthrow.runner.experiment import ExperimentError, run_experiment
 
@@ -206,25 +257,57 @@ def cmd_experiment(args) -> int:
     if estimate_h > 1.0:
         print(f"catchthrow experiment: {args.trials} trials will take about {estimate_h:.0f} h on {workers} workers "
               f"(~{per_trial_s:.0f} s per trial); Ctrl-C stops, the same command resumes", file=sys.stderr)
+    session = _backend_session(args)
     try:
-        summary = run_experiment(
-            scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=out,
-            force=args.force,
-        )
+        with session:
+            summary = run_experiment(
+                scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=out,
+                force=args.force, backend=args.backend, address=args.address,
+            )
     except ExperimentError as e:
         raise BadInput(str(e).splitlines()[0]) from None
     except KeyboardInterrupt as e:
-        saved = getattr(e, "summary", None)
-        print(f"interrupted: {saved if saved is not None else 'finished trials are saved'}; "
-              "re-run the same command to resume", file=sys.stderr)
-        # Everything is saved (each record fsynced). Leave without the
-        # interpreter's shutdown, where the stopped pool's manager thread can
-        # print a second traceback ("Exception ignored in threading ... Bad
-        # file descriptor").
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(130)
+        _interrupted_exit(e)
     print(summary)
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from catchthrow.reporting.sweep_report import write_sweep_report
+    from catchthrow.runner.experiment import ExperimentError
+    from catchthrow.runner.sweep import SweepError, load_sweep, run_sweep
+
+    if args.trials is not None and not 1 <= args.trials <= 100_000:
+        raise BadInput(f"--trials: {args.trials} is out of range (allowed: 1 to 100000)")
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
+    out = _output_path("--out", args.out, directory=True)
+    _check_backend(args)
+    try:
+        sweep, where = load_sweep(args.sweep, trials=args.trials)
+        summaries = run_sweep(
+            sweep, out, where=where, backend=args.backend, address=args.address, workers=args.workers,
+        )
+    except (SweepError, ExperimentError) as e:
+        raise BadInput(str(e).splitlines()[0]) from None
+    except KeyboardInterrupt as e:
+        _interrupted_exit(e)
+    for summary in summaries:
+        print(summary)
+    print(f"wrote {write_sweep_report(out)}")
+    return 0
+
+
+def cmd_sweep_report(args) -> int:
+    from catchthrow.reporting.sweep_report import write_sweep_report
+    from catchthrow.runner.experiment import ExperimentError
+    from catchthrow.runner.sweep import SweepError
+
+    try:
+        path = write_sweep_report(args.sweep_dir)
+    except (SweepError, ExperimentError) as e:
+        raise BadInput(str(e).splitlines()[0]) from None
+    print(f"wrote {path}")
     return 0
 
 
@@ -333,7 +416,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--force", action="store_true", help="run even when no release state reaches the target")
+    _add_backend_flags(p)
     p.set_defaults(func=cmd_experiment)
+
+    p = sub.add_parser("sweep", help="one experiment per setting of a sweep file, each cell a run directory, and a report")
+    p.add_argument("sweep", metavar="SWEEP", help="a sweep file, or a shipped sweep's name (e.g. drag)")
+    p.add_argument("--out", required=True, help="sweep directory (sweep.yaml, cells/<label>/, sweep.md, figures/)")
+    p.add_argument("--trials", type=int, default=None, help="seeds per cell (default: the sweep file's)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    _add_backend_flags(p)
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("sweep-report", help="write sweep.md and figures/ again for a sweep directory")
+    p.add_argument("sweep_dir", metavar="SWEEP_DIR")
+    p.set_defaults(func=cmd_sweep_report)
 
     p = sub.add_parser("coverage", help="the catch planner against the catchability oracle over a launcher grid")
     _add_scenario_flags(p)

@@ -21,6 +21,10 @@ Workers are `spawn`ed (Drake is not fork-safe once it has started threads);
 each one rebuilds the scenario from the text of `scenario.yaml` as written,
 through the same typed loader, so a worker sees exactly what the file says.
 Same scenario + seed ⇒ same record on any worker count (wall-clock fields aside).
+
+`backend="ray"` runs the same trial function as Ray tasks instead, on a local
+Ray instance or a cluster (`runner.ray_backend`, the optional `ray` extra):
+the same records, still written by this process alone.
 """
 
 from __future__ import annotations
@@ -62,6 +66,7 @@ __all__ = [
 ]
 
 WALL_CLOCK_FIELDS = ("transition_latency_s", "wall_time_s", "perception_frame_wall_ms_p50")
+BACKENDS = ("local", "ray")
 WORKER_DIED_MESSAGE = "worker process died while running this trial (crash in the simulator?)"
 
 # A run directory that cannot be used as asked (one clear line): the same
@@ -279,6 +284,8 @@ def run_experiment(
     progress: bool = True,
     save_traces: bool = True,
     force: bool = False,
+    backend: str = "local",
+    address: str | None = None,
 ) -> ExperimentSummary:
     """Run (or resume) seeds base_seed … base_seed + trials − 1 into out_dir.
 
@@ -287,7 +294,8 @@ def run_experiment(
         trials: number of seeds.
         base_seed: the first seed.
         workers: worker processes (None: all cores; 0: run in this process,
-            for debugging).
+            for debugging). With backend "ray": the CPUs of the local Ray
+            instance it starts, and at most this many trials at once.
         out_dir: run directory (created); holds scenario.yaml, trials.jsonl
             and, with save_traces, trials/seed_NNNNNN/trace.npz.
         trial_fn: `fn(scenario, seed)` returning an object with `.record`
@@ -297,11 +305,17 @@ def run_experiment(
         save_traces: write each trial's trace next to the results.
         force: run even when the design says no release state reaches the
             target (every caught ball then fails as `config_mismatch`).
+        backend: "local" (worker processes of this machine, `runner.pool`)
+            or "ray" (Ray tasks, `runner.ray_backend`; a Ray this process
+            has already initialised is used as it is).
+        address: backend "ray": the cluster to connect to (`ray.init`'s
+            address); None starts a local Ray instance.
 
     Raises:
         ScenarioError: a value out of range (nothing is written).
         ExperimentError: out_dir holds another scenario, a corrupt
-            trials.jsonl, or another experiment is writing to it.
+            trials.jsonl, or another experiment is writing to it; an unknown
+            backend, or "ray" without the ray extra.
         ExperimentInterrupted: on Ctrl-C, after stopping the workers;
             trials.jsonl stays valid and a re-run resumes. Also, before
             anything is written, when no release state lands the ball on the
@@ -315,6 +329,16 @@ def run_experiment(
         raise ExperimentError(f"trials: {trials} is out of range (allowed: ≥ 0)")
     if workers is not None and workers < 0:
         raise ExperimentError(f"workers: {workers} is out of range (allowed: ≥ 0, or None for all cores)")
+    if backend not in BACKENDS:
+        raise ExperimentError(f"backend: {backend!r} is out of range (allowed: 'local' or 'ray')")
+    if address is not None and backend != "ray":
+        raise ExperimentError(f"address: {address!r} needs backend 'ray' (it names the Ray cluster to run on)")
+    if backend == "ray":
+        if workers == 0:
+            raise ExperimentError("workers: 0 (trials in this process) is for backend 'local' (allowed with ray: ≥ 1)")
+        from catchthrow.runner import ray_backend
+
+        ray_backend.ray_module()  # the extra is installed, or one line before anything is written
     t_start = time.perf_counter()
     if trial_fn is None:
         # The design (and the release library) once, here, before the first
@@ -365,7 +389,12 @@ def run_experiment(
         interrupted = False
         try:
             if todo:
-                if n_workers == 0:
+                if backend == "ray":
+                    ray_backend.run_on_ray(
+                        todo, yaml_text, trial_fn, run if save_traces else None, on_done, on_error,
+                        address=address, workers=workers,
+                    )
+                elif n_workers == 0:
                     _run_inline(todo, init_args, on_done)
                 else:
                     run_pooled(todo, n_workers, _run_seed, _init_worker, init_args, on_done, on_error)

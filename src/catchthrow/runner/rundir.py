@@ -307,6 +307,12 @@ class RunDir(_ResultsDir):
         """Write one trial's trace (atomically); return the relative path for its record."""
         return self._save_trace_at(self.trace_relpath(seed), trace)
 
+    def save_trace_bytes(self, seed: int, npz_data: bytes) -> str:
+        """Write one trial's trace already packed by `npz_bytes` (a trace made on another machine); as `save_trace`."""
+        rel = self.trace_relpath(seed)
+        atomic_write(self.path / rel, npz_data)
+        return rel
+
     def load_trace(self, record: dict) -> dict[str, np.ndarray] | None:
         """The trace a record points to, or None if it has none (or the file is gone)."""
         return self._load_trace_at(record.get("trace_path"))

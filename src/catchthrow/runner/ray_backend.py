@@ -1,0 +1,216 @@
+"""Trials on Ray: `run_experiment(..., backend="ray", address=None)`.
+
+The local backend (`runner.pool`) runs trials in worker processes of this
+machine. This one runs them as Ray tasks, on a local Ray instance it starts
+(no address) or on a running cluster (`address`, as `ray.init(address=...)`
+takes it: `auto`, `HOST:6379` from a node of the cluster, or a Ray Client
+`ray://HOST:10001`). Ray is an optional extra (`pip install -e '.[ray]'`),
+imported only here and only when asked for.
+
+What stays as with the local backend, and why:
+* the driver (this process) alone writes the run directory. A task returns
+  its record as the JSON line and its trace packed as .npz bytes
+  (`rundir.npz_bytes`): on a multi-node cluster a worker's disk is not the
+  driver's, so the driver writes the trace (`RunDir.save_trace_bytes`) and
+  then the line, through the experiment's `on_done`, which refuses a seed
+  twice;
+* a worker that dies mid-trial (killed, out of memory, its node lost) costs
+  that trial a retry (Ray's task `max_retries`); one task per seed, so
+  retries never duplicate a line. A seed whose retries are all used up is
+  recorded as `sim_error`, as the local pool records a seed that kills its
+  worker;
+* each task runs the experiment's own trial function (`_run_seed`), from the
+  text of the run's `scenario.yaml`, so records are the local backend's for
+  the same seeds (wall-clock fields aside). The throw design and release
+  library the driver computed are sent with the tasks and put in a worker's
+  cache when it lacks them: a worker on another node uses the very same
+  design instead of computing its own.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import socket
+from collections.abc import Callable, Iterator
+
+from catchthrow.config import scenario_from_yaml
+from catchthrow.runner.rundir import RunDir, RunDirError, atomic_write, npz_bytes
+
+RAY_NEEDED_MESSAGE = "--backend ray: needs the ray extra (pip install -e '.[ray]')"
+# Retries of a trial whose worker died; then the seed is recorded as sim_error.
+TRIAL_MAX_RETRIES = 3
+# How long to wait for a cluster's address to answer at all (Ray itself retries an unreachable one for minutes).
+CONNECT_PROBE_TIMEOUT_S = 10.0
+
+
+def ray_module():
+    """The `ray` package, or RunDirError with one line saying how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise RunDirError(RAY_NEEDED_MESSAGE) from None
+    return ray
+
+
+def _probe(address: str) -> None:
+    """Refuse at once an address whose HOST:PORT does not accept a connection (`auto` is Ray's to resolve)."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=CONNECT_PROBE_TIMEOUT_S).close()
+    except OSError as e:
+        raise RunDirError(f"--address: cannot connect to a Ray cluster at {address} ({e.strerror or e})") from None
+
+
+@contextlib.contextmanager
+def ray_session(*, address: str | None = None, workers: int | None = None) -> Iterator:
+    """Ray, initialised for the block: connected to the cluster at `address`,
+    or a new local instance with `workers` CPUs (None: all cores). A Ray this
+    process has already initialised is used as it is, and left running."""
+    ray = ray_module()
+    if ray.is_initialized():
+        yield ray
+        return
+    if address:
+        _probe(address)
+    try:
+        if address:
+            ray.init(address=address, logging_level=logging.WARNING)
+        else:
+            ray.init(
+                address="local", num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
+                logging_level=logging.WARNING,
+            )
+    except (ConnectionError, RuntimeError, ValueError) as e:
+        first_line = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        what = f"--address: cannot connect to a Ray cluster at {address}" if address else (
+            "--backend ray: cannot start a local Ray instance")
+        raise RunDirError(f"{what} ({first_line})") from None
+    try:
+        yield ray
+    finally:
+        ray.shutdown()
+
+
+# ---------------------------------------------------------------------------
+# Worker side: one Ray task per seed.
+
+_WORKER_SETUP: dict = {}
+
+
+class _TraceBytes:
+    """Where the trial function saves a trace on a Ray worker: packed in
+    memory, for the driver to write into the run directory."""
+
+    def __init__(self):
+        self.npz_data: bytes | None = None
+
+    def save_trace(self, seed: int, trace: dict) -> str:
+        self.npz_data = npz_bytes(trace)
+        return RunDir.trace_relpath(seed)
+
+
+def _install_design_files(design_files: dict[str, bytes]) -> None:
+    """The driver's design cache files, into this worker's cache where it lacks them."""
+    from catchthrow.planning.design import cache_dir
+
+    for name, data in design_files.items():
+        path = cache_dir() / name
+        if not path.is_file():
+            atomic_write(path, data)
+
+
+def _trial_task(
+    scenario_yaml: str, trial_fn: Callable | None, save_traces: bool, design_files: dict[str, bytes], seed: int
+) -> tuple[int, bytes, bool, bytes | None]:
+    """One trial on a Ray worker → (seed, JSON line, is_sim_error, trace .npz bytes or None)."""
+    from catchthrow.runner import experiment
+
+    setup = (scenario_yaml, trial_fn)
+    if _WORKER_SETUP.get("setup") != setup:  # a worker process serves one run after another
+        _install_design_files(design_files)
+        experiment._init_worker(scenario_yaml, trial_fn, None)
+        _WORKER_SETUP["setup"] = setup
+    sink = _TraceBytes() if save_traces else None
+    experiment._WORKER["run"] = sink
+    seed_done, line, failed = experiment._run_seed(seed)
+    return seed_done, line, failed, None if sink is None else sink.npz_data
+
+
+# ---------------------------------------------------------------------------
+# Driver side.
+
+
+def _design_files(scenario_yaml: str) -> dict[str, bytes]:
+    """The design cache files of this scenario that the driver holds (design, release library), by name."""
+    from catchthrow.planning.design import cache_dir, design_key
+
+    key = design_key(scenario_from_yaml(scenario_yaml))
+    return {path.name: path.read_bytes() for path in sorted(cache_dir().glob(f"*_{key}.json"))}
+
+
+def _collect(ray, ref, seed: int, run: RunDir | None, on_done: Callable, on_error: Callable) -> None:
+    """A finished task's result into the run directory: trace first, then the record line."""
+    from ray.exceptions import NodeDiedError, RayTaskError, WorkerCrashedError
+
+    try:
+        seed_done, line, failed, npz_data = ray.get(ref)
+    except (WorkerCrashedError, NodeDiedError):  # its worker died on every try
+        on_error(seed, None)
+        return
+    except RayTaskError as exc:  # the task itself raised (e.g. the trial function did not unpickle)
+        on_error(seed, exc.cause if exc.cause is not None else exc)
+        return
+    except Exception as exc:  # noqa: BLE001 — e.g. a result lost with its node: that seed fails, the run goes on
+        on_error(seed, exc)
+        return
+    if seed_done != seed:
+        on_error(seed, ValueError(f"task for seed {seed} returned seed {seed_done}"))
+        return
+    if npz_data is not None and run is not None:
+        run.save_trace_bytes(seed, npz_data)
+    on_done(seed, line, failed)
+
+
+def run_on_ray(
+    seeds: list[int],
+    scenario_yaml: str,
+    trial_fn: Callable | None,
+    run: RunDir | None,
+    on_done: Callable[[int, bytes, bool], None],
+    on_error: Callable[[int, BaseException | None], None],
+    *,
+    address: str | None = None,
+    workers: int | None = None,
+) -> None:
+    """Run each seed as a Ray task, calling `on_done(seed, line, failed)` in
+    this process as each finishes (traces written into `run` first; None: no
+    traces), or `on_error(seed, exc)` (None: its worker died on every try).
+
+    At most `workers` trials are in flight at once (None: every seed is
+    submitted, and the cluster runs as many as it has CPUs). On any exception
+    (Ctrl-C) the tasks still pending are cancelled.
+    """
+    with ray_session(address=address, workers=workers) as ray:
+        task = ray.remote(num_cpus=1, max_retries=TRIAL_MAX_RETRIES)(_trial_task)
+        # Put once, passed by reference: not serialised again for every seed.
+        shared = (ray.put(scenario_yaml), ray.put(trial_fn), run is not None, ray.put(_design_files(scenario_yaml)))
+        queue = list(seeds)
+        limit = workers or len(queue)
+        in_flight: dict = {}
+        try:
+            while queue or in_flight:
+                while queue and len(in_flight) < limit:
+                    seed = queue.pop(0)
+                    in_flight[task.remote(*shared, seed)] = seed
+                ready, _ = ray.wait(list(in_flight), num_returns=1)
+                for ref in ready:
+                    _collect(ray, ref, in_flight.pop(ref), run, on_done, on_error)
+        except BaseException:
+            for ref in in_flight:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+            raise
