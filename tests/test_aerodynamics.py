@@ -214,3 +214,29 @@ def test_bad_flight_and_state_settings_are_one_line_naming_the_key(text, key, tm
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and key in err, err
     assert not out.exists()
+
+
+def test_the_kinematic_friction_setting_is_refused_where_contact_friction_acts(tmp_path, capsys):
+    from catchthrow.cli import main
+
+    out = tmp_path / "run"
+    text = "{simulation: {fidelity: dynamic}, gripper: {friction_coefficient: 0.3}}"
+    assert main(["experiment", "--scenario_text", text, "--trials", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "gripper.friction_coefficient" in err and "grip_force_n" in err
+    assert not out.exists()
+
+
+def test_a_simulated_joint_over_its_rated_speed_fails_the_trial_whatever_the_landing():
+    """Dynamic fidelity: the iiwa's safety controller would have stopped the arm."""
+    from types import SimpleNamespace
+
+    from catchthrow.config import Scenario
+    from catchthrow.planning.failure import FailureReason
+    from catchthrow.sim.record import contact_failure
+
+    contact = SimpleNamespace(drop_t_s=None, ball_slip_in_hand_m=0.0, disturbed_t_s=None, torque_saturation_in_throw_s=0.0)
+    on_target_m = 0.001
+    assert contact_failure(None, contact, on_target_m, Scenario(), max_joint_speed_ratio=0.999) is None
+    failure = contact_failure(None, contact, on_target_m, Scenario(), max_joint_speed_ratio=1.021)
+    assert failure.reason == FailureReason.JOINT_SPEED_EXCEEDED and "1.021" in failure.message

@@ -211,7 +211,7 @@ SECTION7_KEYS = {
     "state_noise": {"throw.state_noise_position_std_rad", "throw.state_noise_velocity_std_radps"},
     "drag": {"flight.drag", "perception.model_drag"},
     "spin": {"flight.spin_radps"},
-    "gripper_friction": {"gripper.friction_coefficient"},
+    "grip_force": {"gripper.grip_force_n"},
 }
 
 
@@ -227,7 +227,7 @@ def test_shipped_sweeps_load_and_every_cell_validates(name):
         assert sweep.trials == 50
     for _, scenario in cells:
         uses_the_t_c_state = any(key.startswith("throw.state_") for key in swept)
-        if uses_the_t_c_state or name == "gripper_friction":
+        if uses_the_t_c_state or name == "grip_force":  # the held ball slips by contact only in the dynamic fidelity
             assert scenario.simulation.fidelity == "dynamic"
 
 

@@ -197,9 +197,11 @@ class Gripper:
         release_ramp_s: first-order-hold opening ramp Δt_g at t_r.
         finger_speed_mps: closing speed of each finger.
         grip_force_n: force each finger presses on the ball (WSG 50: 80 N).
-        friction_coefficient: finger–ball friction (rubber on felt).
-            In `kinematic` fidelity the held ball slips when carrying it
-            needs more than 2 μ F_grip: m ‖a_ball − g‖ > 2 μ F_grip.
+        friction_coefficient: `kinematic` fidelity: finger–ball friction
+            (rubber on felt): the held ball slips when carrying it needs more
+            than 2 μ F_grip: m ‖a_ball − g‖ > 2 μ F_grip. (In `dynamic` the
+            contact model's own friction acts: ball μ 0.8, finger pads 1.0,
+            palm 0.5; model files.)
         preclose_width_m: `dynamic` fidelity: the finger opening while the
             ball arrives, just above its diameter, so that closing on it
             takes milliseconds (a 6 m/s ball bounces out of a wide-open

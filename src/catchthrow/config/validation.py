@@ -110,6 +110,13 @@ def _cross_field_checks(s: Scenario, check_reach: bool) -> None:
         ("ball.radius_m", f"a ball the closed fingers hold: 2 r > closed_width_m ({G.closed_width_m} m)"),
     )
     if s.simulation.fidelity == "dynamic":
+        # The contact model's friction acts there (the model files): a changed value would change nothing.
+        default_mu = Scenario().gripper.friction_coefficient
+        _require(
+            G.friction_coefficient == default_mu, "gripper.friction_coefficient", G.friction_coefficient,
+            f"{default_mu} with simulation.fidelity dynamic (there the contact model's friction acts: ball μ 0.8, "
+            "finger pads 1.0, palm 0.5; vary gripper.grip_force_n for slip)",
+        )
         _relation(
             d < G.preclose_width_m <= G.open_width_m, s,
             ("gripper.preclose_width_m", f"between the ball's diameter ({d:.3f} m) and open_width_m ({G.open_width_m} m)"),

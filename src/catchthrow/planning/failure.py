@@ -23,6 +23,9 @@ class FailureReason(str, enum.Enum):
     DROP = "drop"  # dynamic: the held ball fell out of the hand before release
     RELEASE_DISTURBED = "release_disturbed"  # dynamic: the hand touched the ball after release and it missed
     TORQUE_SATURATED = "torque_saturated"  # dynamic: the arm saturated its torque during the throw and missed
+    # dynamic: a simulated joint went faster than its rated speed (the iiwa's safety controller stops the arm
+    # there), e.g. tracking a throw planned from a late t_c state (throw.state_delay_s)
+    JOINT_SPEED_EXCEEDED = "joint_speed_exceeded"
     MISSED_GRASP = "missed_grasp"  # confirmed from the estimate, but the true ball was ≥ ε_c from the hand
     LANDING_ERROR = "landing_error"  # landed farther from the target than the tolerance
     SIM_ERROR = "sim_error"  # the simulator raised, the worker died, or no terminal state in time

@@ -336,7 +336,8 @@ def missed_grasp_failure(outcome: MonitorOutcome) -> FailureRecord | None:
 
 
 def contact_failure(
-    fsm_failure: FailureRecord | None, contact, landing_error_m: float | None, scenario: Scenario
+    fsm_failure: FailureRecord | None, contact, landing_error_m: float | None, scenario: Scenario,
+    max_joint_speed_ratio: float | None = None,
 ) -> FailureRecord | None:
     """Dynamic fidelity: the physical cause of a failed trial, from what the
     contact simulation measured (each with its measured quantity), or the
@@ -365,6 +366,13 @@ def contact_failure(
     if contact.drop_t_s is not None:
         return FailureRecord(
             FailureReason.DROP, f"the held ball fell out of the hand at t = {contact.drop_t_s:.3f} s, before release"
+        )
+    if max_joint_speed_ratio is not None and max_joint_speed_ratio > 1.0:
+        # Whatever the landing: the real arm's safety controller would have stopped it there.
+        return FailureRecord(
+            FailureReason.JOINT_SPEED_EXCEEDED,
+            f"a simulated joint reached {max_joint_speed_ratio:.3f} of its rated speed "
+            "(the iiwa's safety controller stops the arm above 1)",
         )
     if landing_error_m is not None and landing_error_m <= scenario.target.tolerance_m:
         return None
@@ -522,8 +530,10 @@ def simulated_record(
         point = np.asarray(outcome.landing.point_m)
         landing = LandingRecord(point_m=_vector(point), t_s=float(outcome.landing.t_s))
         landing_error_m = float(np.hypot(*(point[:2] - target[:2])))
+    t, qd = trace["t_s"], trace["qd_radps"]
+    max_joint_speed_ratio = float(np.max(np.abs(qd) / VELOCITY_LIMIT_RADPS)) if len(t) else None
     if contact is not None and error is None:
-        fsm_failure = contact_failure(fsm_failure, contact, landing_error_m, scenario)
+        fsm_failure = contact_failure(fsm_failure, contact, landing_error_m, scenario, max_joint_speed_ratio)
     failure = classify_outcome(
         fsm_failure, error, landing_error_m,
         tolerance_m=scenario.target.tolerance_m, max_time_s=scenario.simulation.max_time_s, slip=slip,
@@ -533,7 +543,6 @@ def simulated_record(
     if release is not None and fsm.t_detect_s is not None:
         cycle_time_s = release.t_r_s - fsm.t_detect_s
 
-    t, qd = trace["t_s"], trace["qd_radps"]
     c1 = peak_accel = None
     if throw is not None:
         c1 = trace_metrics.c1_joint_velocity_jump_radps(t, qd, fsm.t_c_s)
@@ -559,7 +568,7 @@ def simulated_record(
         c1_joint_velocity_jump=c1,
         peak_ee_accel_mps2=peak_accel,
         gamma=gamma,
-        max_joint_speed_ratio=float(np.max(np.abs(qd) / VELOCITY_LIMIT_RADPS)) if len(t) else None,
+        max_joint_speed_ratio=max_joint_speed_ratio,
         max_torque_ratio=max_torque_ratio,
         peak_grip_force_n=float(outcome.peak_grip_force_n),
         contact_metrics=None if contact is None else ContactRecord(
