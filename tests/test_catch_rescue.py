@@ -172,3 +172,18 @@ def test_the_ready_posture_of_the_highest_score_wins_and_the_nominal_one_on_a_ti
     candidates = [np.zeros(7), np.ones(7), 2.0 * np.ones(7)]
     assert design_module.best_ready_posture(candidates, [3, 5, 5]) is candidates[1]
     assert design_module.best_ready_posture(candidates, [5, 5, 1]) is candidates[0]
+
+
+def test_the_min_norm_joint_velocity_of_a_stretched_arm_is_the_closest_one_not_an_error():
+    """The wide launcher's ready-posture search met this configuration (elbow
+    and wrist straight); the exact solve divided by zero there on some CPUs."""
+    from catchthrow.robot import kinematics
+    from catchthrow.robot.ik import min_norm_joint_velocity
+
+    q = np.array([-2.0487172628944704e-05, 0.89947813102997787, 0.035991263911423349, 0.0, -0.015192570923946989, 0.0, 0.0])
+    v = np.array([-0.6005216961323364, 0.0, -0.2319457689626918])
+    qd = min_norm_joint_velocity(q, v)
+    assert np.all(np.isfinite(qd))
+    achieved = kinematics.spatial_jacobian(q)[3:] @ qd
+    # The closest the arm can come: no worse than standing still.
+    assert np.linalg.norm(achieved - v) <= np.linalg.norm(v) + 1e-12

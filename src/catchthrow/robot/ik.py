@@ -111,7 +111,14 @@ def min_norm_joint_velocity(q_rad: np.ndarray, v_point_mps: np.ndarray, omega_we
     # min |x|² + ω² |Jw x|²  s.t. Jv x = v   (x = q̇ / rated)
     H = np.eye(7) + omega_weight**2 * Jw.T @ Jw
     Hinv_JvT = np.linalg.solve(H, Jv.T)
-    lam = np.linalg.solve(Jv @ Hinv_JvT, v_point_mps)
+    try:
+        lam = np.linalg.solve(Jv @ Hinv_JvT, v_point_mps)
+    except np.linalg.LinAlgError:
+        # A stretched arm (elbow and wrist straight): the point cannot move along
+        # the arm, Jv has rank 2 and the exact solve divides by zero (seen on some
+        # CPUs' BLAS for the wide launcher's ready posture). The least-squares
+        # multipliers give the closest velocity the arm can make there.
+        lam = np.linalg.lstsq(Jv @ Hinv_JvT, v_point_mps, rcond=None)[0]
     return W @ (Hinv_JvT @ lam)
 
 
