@@ -21,6 +21,7 @@ from catchthrow.config.schema import (
     Ball,
     Catch,
     Controller,
+    Flight,
     Gripper,
     Launcher,
     Perception,
@@ -33,7 +34,7 @@ from catchthrow.config.schema import (
 from catchthrow.config.validation import max_throw_range_m, validate
 
 __all__ = [
-    "Ball", "Catch", "Controller", "Gripper", "Launcher", "Perception", "Robot", "Scenario", "ScenarioError",
+    "Ball", "Catch", "Controller", "Flight", "Gripper", "Launcher", "Perception", "Robot", "Scenario", "ScenarioError",
     "Simulation", "Target", "Throw", "dump_scenario", "load_scenario", "max_throw_range_m", "scenario_from_yaml",
     "shipped_scenario_names", "validate", "with_overrides",
 ]

@@ -52,7 +52,7 @@ _StrictLoader.add_implicit_resolver(
 )
 
 
-def _yaml(text: str, where: str):
+def strict_yaml(text: str, where: str):
     """Parse YAML strictly; one line naming `where` and the line on error."""
     try:
         return yaml.load(text, Loader=_StrictLoader)
@@ -81,7 +81,7 @@ def _shipped_scenarios_text() -> str:
 
 
 def shipped_scenario_names() -> list[str]:
-    return list(_yaml(_shipped_scenarios_text(), "shipped scenarios").keys())
+    return list(strict_yaml(_shipped_scenarios_text(), "shipped scenarios").keys())
 
 
 # ---------------------------------------------------------------------------
@@ -154,7 +154,7 @@ def load_scenario(
         file_text, file_where = _read_text(path), str(path)
     else:
         file_text, file_where = _shipped_scenarios_text(), "shipped scenarios"
-    named = _yaml(file_text, file_where) or {}
+    named = strict_yaml(file_text, file_where) or {}
     if not isinstance(named, dict):
         raise ScenarioError(f"{file_where}: expected a mapping of scenario names to scenarios")
     scenario = Scenario()
@@ -177,7 +177,7 @@ def load_scenario(
         body = {"name": name, **body}
     scenario = _apply(scenario, body, where)
     if scenario_text:
-        scenario = _apply(scenario, _yaml(scenario_text, "--scenario_text"), "--scenario_text")
+        scenario = _apply(scenario, strict_yaml(scenario_text, "--scenario_text"), "--scenario_text")
     try:
         validate(scenario, check_reach=validate_reach)
     except ScenarioError as e:
@@ -193,7 +193,7 @@ def dump_scenario(scenario: Scenario) -> str:
 
 def scenario_from_yaml(text: str) -> Scenario:
     """Reload a resolved scenario as written next to results."""
-    return _apply(Scenario(), _yaml(text, "scenario"), "scenario")
+    return _apply(Scenario(), strict_yaml(text, "scenario"), "scenario")
 
 
 def with_overrides(scenario: Scenario, **section_fields) -> Scenario:

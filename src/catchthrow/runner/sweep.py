@@ -56,7 +56,7 @@ from pathlib import Path
 import yaml
 
 from catchthrow.config import Scenario, ScenarioError, Throw, load_scenario, shipped_scenario_names
-from catchthrow.config.loading import _yaml as strict_yaml
+from catchthrow.config.loading import strict_yaml
 from catchthrow.config.schema import MAX_SEED
 from catchthrow.runner.rundir import atomic_write
 
