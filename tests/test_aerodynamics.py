@@ -204,6 +204,7 @@ def test_state_noise_is_drawn_from_the_trial_seed():
         ("perception: {model_drag: true}", "perception.model_drag"),
         ("flight: {drag: yes_please}", "flight.drag"),
         ("flight: {drag_coefficient: 0}", "flight.drag_coefficient"),
+        ("gripper: {finger_stiffness_npm: 500.0}", "gripper.finger_stiffness_npm"),
     ],
 )
 def test_bad_flight_and_state_settings_are_one_line_naming_the_key(text, key, tmp_path, capsys):

@@ -212,6 +212,7 @@ SECTION7_KEYS = {
     "drag": {"flight.drag", "perception.model_drag"},
     "spin": {"flight.spin_radps"},
     "grip_force": {"gripper.grip_force_n"},
+    "finger_stiffness": {"gripper.finger_stiffness_npm", "gripper.finger_damping_nspm"},
 }
 
 
@@ -227,7 +228,7 @@ def test_shipped_sweeps_load_and_every_cell_validates(name):
         assert sweep.trials == 50
     for _, scenario in cells:
         uses_the_t_c_state = any(key.startswith("throw.state_") for key in swept)
-        if uses_the_t_c_state or name == "grip_force":  # the held ball slips by contact only in the dynamic fidelity
+        if uses_the_t_c_state or name in ("grip_force", "finger_stiffness"):  # the held ball slips by contact only in the dynamic fidelity
             assert scenario.simulation.fidelity == "dynamic"
 
 

@@ -211,6 +211,10 @@ class Gripper:
         tactile_noise_std_m: `dynamic` fidelity: noise (per axis) of each
             finger pad's tactile reading of where the ball presses it
             (systems/tactile_sensor.py).
+        finger_stiffness_npm, finger_damping_nspm: `dynamic` fidelity: the
+            fingers' PD per finger (the gripper's compliance, paper §7
+            (iii)): how closely they follow the closing ramp and how hard
+            they squeeze the soft ball, within `grip_force_n`.
     """
 
     open_width_m: float = bounded(0.110, 0.0, 0.110, "m (WSG 50 stroke)", low_open=True)
@@ -222,6 +226,8 @@ class Gripper:
     preclose_width_m: float = bounded(0.080, 0.0, 0.110, "m", low_open=True)
     slip_threshold_m: float = bounded(0.005, 0.0, 0.1, "m", low_open=True)
     tactile_noise_std_m: float = bounded(0.001, 0.0, 0.02, "m")
+    finger_stiffness_npm: float = bounded(2.0e4, 0.0, 1.0e6, "N/m", low_open=True)
+    finger_damping_nspm: float = bounded(40.0, 0.0, 1.0e4, "N·s/m")
 
 
 @dc.dataclass

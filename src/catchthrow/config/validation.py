@@ -109,6 +109,15 @@ def _cross_field_checks(s: Scenario, check_reach: bool) -> None:
         ("gripper.closed_width_m", f"narrower than the ball ({d:.3f} m), so that the closed fingers hold it"),
         ("ball.radius_m", f"a ball the closed fingers hold: 2 r > closed_width_m ({G.closed_width_m} m)"),
     )
+    if s.simulation.fidelity == "kinematic":
+        # The paper's soft finger PD carries no ball there: the settings of the contact grip would change nothing.
+        for key in ("finger_stiffness_npm", "finger_damping_nspm"):
+            default = getattr(Scenario().gripper, key)
+            _require(
+                getattr(G, key) == default, f"gripper.{key}", getattr(G, key),
+                f"{default:g} with simulation.fidelity kinematic (the fingers hold the ball by contact only in "
+                "simulation: {fidelity: dynamic})",
+            )
     if s.simulation.fidelity == "dynamic":
         # The contact model's friction acts there (the model files): a changed value would change nothing.
         default_mu = Scenario().gripper.friction_coefficient

@@ -58,7 +58,8 @@ class CatchThrowDiagram:
 
 def finger_gains(scenario: Scenario) -> dict:
     """The finger PD. Kinematic: the paper's soft PD (the ball rides without
-    contact). Dynamic: stiff enough that the fingers follow the planner's
+    contact). Dynamic: `gripper.finger_stiffness_npm` / `finger_damping_nspm`,
+    by default stiff enough that the fingers follow the planner's
     closing ramp within a millimetre and squeeze the ball hard once closed on
     it (measured: about 49 N per finger at rest with a 56 mm command — the
     soft ball gives way, so the 80 N limit is reached only in transients;
@@ -66,7 +67,8 @@ def finger_gains(scenario: Scenario) -> dict:
     (ζ ≈ 0.6 for a 50 g finger), and fast enough to clear the ball in the
     10 ms release ramp."""
     if scenario.simulation.fidelity == "dynamic":
-        return {"kp_npm": 2.0e4, "kd_nspm": 40.0}
+        g = scenario.gripper
+        return {"kp_npm": g.finger_stiffness_npm, "kd_nspm": g.finger_damping_nspm}
     return {}
 
 
