@@ -157,16 +157,31 @@ def test_a_spinning_ball_curves_and_the_release_records_its_spin():
     curved = position_with_aerodynamics(magnus, launch["position_m"], launch["velocity_mps"], [0, 0, 60.0], t[i])
     np.testing.assert_allclose(trace["ball_p_m"][i], curved, atol=1e-5)
     assert np.linalg.norm(curved - free) > 0.005
-    assert len(rec["release"]["ball_angular_velocity_radps"]) == 3
-    if rec["landing"] is not None:
-        z = rec["target_m"][2] + scenario.ball.radius_m
-        np.testing.assert_allclose(landing_from_release(rec, z, scenario), rec["landing"]["point_m"], atol=1e-5)
+    # The released ball spins as the hand did (the gripper's ω at t_r, as the monitor set it), and lands where
+    # the full model flown from that release says.
+    assert rec["landing"] is not None, rec["failure"]
+    spin = np.asarray(rec["release"]["ball_angular_velocity_radps"])
+    assert spin.shape == (3,) and 0.1 < np.linalg.norm(spin) < 30.0
+    z = rec["target_m"][2] + scenario.ball.radius_m
+    np.testing.assert_allclose(landing_from_release(rec, z, scenario), rec["landing"]["point_m"], atol=1e-5)
+    without_spin = landing_with_aerodynamics(magnus, rec["release"]["p_r_m"], rec["release"]["ball_velocity_mps"],
+                                             np.zeros(3), z)[0]
+    assert np.linalg.norm(without_spin - rec["landing"]["point_m"]) > 1e-4  # the hand's spin steers the throw
 
 
 def test_the_default_flight_adds_no_force_and_no_record_field():
+    from catchthrow.config import load_scenario
+    from catchthrow.planning.design import load_design
+    from catchthrow.sim.diagram import build_diagram
+
     _, rec, _ = _trial("{perception: {mode: ground_truth}}")
     assert "ball_angular_velocity_radps" not in rec["release"]
     assert "t_c_state_error_rad" not in rec
+    names = lambda s: {system.get_name() for system in build_diagram(s, load_design(s), 300).diagram.GetSystems()}  # noqa: E731
+    default = load_scenario(scenario_name="default")
+    assert "ball_aerodynamics" not in names(default) and "iiwa_state_delay" not in names(default)
+    dragged = load_scenario(scenario_name="default", scenario_text="flight: {drag: true}")
+    assert "ball_aerodynamics" in names(dragged)
 
 
 @pytest.mark.slow
@@ -187,10 +202,13 @@ def test_the_throw_is_planned_from_the_state_measured_that_much_earlier():
 
 
 def test_state_noise_is_drawn_from_the_trial_seed():
-    text = "{simulation: {fidelity: dynamic}, throw: {state_noise_position_std_rad: 0.002}}"
+    sigma = 0.002
+    text = f"{{simulation: {{fidelity: dynamic}}, throw: {{state_noise_position_std_rad: {sigma}}}}}"
     _, a, _ = _trial(text, 301)
     _, b, _ = _trial(text, 301)
-    assert a["t_c_state_error_rad"] == b["t_c_state_error_rad"] > 0
+    _, c, _ = _trial(text, 302)
+    assert a["t_c_state_error_rad"] == b["t_c_state_error_rad"] != c["t_c_state_error_rad"]
+    assert 0 < a["t_c_state_error_rad"] < 5 * sigma  # the largest of 7 draws of σ
     assert a["t_c_state_error_radps"] == 0.0
 
 
@@ -205,6 +223,12 @@ def test_state_noise_is_drawn_from_the_trial_seed():
         ("flight: {drag: yes_please}", "flight.drag"),
         ("flight: {drag_coefficient: 0}", "flight.drag_coefficient"),
         ("gripper: {finger_stiffness_npm: 500.0}", "gripper.finger_stiffness_npm"),
+        ("flight: {drag_coefficient: 0.4}", "flight.drag_coefficient"),
+        ("flight: {air_density_kgpm3: 1.0}", "flight.air_density_kgpm3"),
+        (
+            "{simulation: {fidelity: dynamic, plant_time_step_s: 0.0003}, throw: {state_delay_s: 0.0003}}",
+            "simulation.plant_time_step_s",
+        ),
     ],
 )
 def test_bad_flight_and_state_settings_are_one_line_naming_the_key(text, key, tmp_path, capsys):
@@ -241,3 +265,5 @@ def test_a_simulated_joint_over_its_rated_speed_fails_the_trial_whatever_the_lan
     assert contact_failure(None, contact, on_target_m, Scenario(), max_joint_speed_ratio=0.999) is None
     failure = contact_failure(None, contact, on_target_m, Scenario(), max_joint_speed_ratio=1.021)
     assert failure.reason == FailureReason.JOINT_SPEED_EXCEEDED and "1.021" in failure.message
+    failure = contact_failure(None, contact, on_target_m, Scenario(), 1.021, fastest_joint_at=(1, 0.812))
+    assert "joint 2 at t = 0.812 s" in failure.message

@@ -174,16 +174,22 @@ def test_the_ready_posture_of_the_highest_score_wins_and_the_nominal_one_on_a_ti
     assert design_module.best_ready_posture(candidates, [5, 5, 1]) is candidates[0]
 
 
-def test_the_min_norm_joint_velocity_of_a_stretched_arm_is_the_closest_one_not_an_error():
+@pytest.mark.parametrize("nudge_rad", [0.0, 1e-9, -1e-9])
+def test_the_min_norm_joint_velocity_of_a_stretched_arm_is_the_closest_one_not_an_error(nudge_rad):
     """The wide launcher's ready-posture search met this configuration (elbow
-    and wrist straight); the exact solve divided by zero there on some CPUs."""
-    from catchthrow.robot import kinematics
-    from catchthrow.robot.ik import min_norm_joint_velocity
+    and wrist straight): there the exact solve divided by zero on this
+    machine's BLAS, and a nanoradian away it gives a q̇ of ~1e5 rad/s. Both
+    are the least-squares answer now, whatever the rounding."""
+    from catchthrow.robot import ik, kinematics
 
     q = np.array([-2.0487172628944704e-05, 0.89947813102997787, 0.035991263911423349, 0.0, -0.015192570923946989, 0.0, 0.0])
+    q[3] += nudge_rad
     v = np.array([-0.6005216961323364, 0.0, -0.2319457689626918])
-    qd = min_norm_joint_velocity(q, v)
-    assert np.all(np.isfinite(qd))
+    qd = ik.min_norm_joint_velocity(q, v)
+    assert np.all(np.abs(qd) < 10.0)
     achieved = kinematics.spatial_jacobian(q)[3:] @ qd
-    # The closest the arm can come: no worse than standing still.
-    assert np.linalg.norm(achieved - v) <= np.linalg.norm(v) + 1e-12
+    assert np.linalg.norm(achieved - v) < np.linalg.norm(v)  # closer than standing still
+    # Away from the stretch the answer is exact, as before.
+    q_bent = q.copy()
+    q_bent[3] = -1.2
+    np.testing.assert_allclose(kinematics.spatial_jacobian(q_bent)[3:] @ ik.min_norm_joint_velocity(q_bent, v), v, atol=1e-12)

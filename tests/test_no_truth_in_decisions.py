@@ -114,7 +114,7 @@ def _planner_sim(scenario, design):
 
     from catchthrow.systems.planner import MotionPlanner
 
-    planner = MotionPlanner(scenario=scenario, design=design, q_ready_rad=design.q_ready_rad)
+    planner = MotionPlanner(scenario=scenario, design=design, q_ready_rad=design.q_ready_rad, trial_seed=300)
     sim = Simulator(planner)
     return planner, sim, sim.get_mutable_context()
 

@@ -18,14 +18,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import ray
 
 from catchthrow.cli import main
 from catchthrow.config import load_scenario
 from catchthrow.planning.design import load_design
-from catchthrow.runner.experiment import read_records, run_experiment, strip_wall_clock
+from catchthrow.runner import ray_backend
+from catchthrow.runner.experiment import ExperimentError, read_records, run_experiment, strip_wall_clock
 from catchthrow.runner.ray_backend import ray_session
 from catchthrow.runner.rundir import RunDir
+
+ray = pytest.importorskip("ray", reason="the ray extra (make installs it: pip install -e '.[dev,ray]')")
 
 GROUND_TRUTH = "perception: {mode: ground_truth}"
 SWEEP = f"""\
@@ -140,3 +142,15 @@ def test_a_worker_killed_mid_trial_costs_a_retry_not_a_line(tmp_path):
     assert attempts[0].name.split(".")[1] == str(pid) != attempts[1].name.split(".")[1]
     for rec in records:
         assert RunDir(out).load_trace(rec) is not None, rec["seed"]
+
+
+def test_a_worker_with_other_code_than_the_drivers_stops_the_run_in_one_line(tmp_path, monkeypatch):
+    """Another commit on a node would give other records: the task refuses, the run stops, nothing is recorded."""
+    scenario = load_scenario(scenario_name="default", scenario_text=GROUND_TRUTH)
+    monkeypatch.setattr(ray_backend, "package_fingerprint", lambda: "another-commit")  # the driver's side only
+    out = tmp_path / "run"
+    with pytest.raises(ExperimentError) as e:
+        run_experiment(scenario, trials=2, base_seed=300, workers=2, out_dir=out, progress=False, backend="ray")
+    assert len(str(e.value).splitlines()) == 1 and "other catchthrow code" in str(e.value)
+    assert "resumes" in str(e.value)
+    assert not RunDir(out).has_records() or read_records(out) == []

@@ -65,7 +65,7 @@ def test_grasp_selector_plans_a_reachable_intercept(scenario, design):
 
 
 def _planner(scenario, design):
-    planner = MotionPlanner(scenario=scenario, design=design, q_ready_rad=design.q_ready_rad)
+    planner = MotionPlanner(scenario=scenario, design=design, q_ready_rad=design.q_ready_rad, trial_seed=300)
     sim = Simulator(planner)
     return planner, sim, sim.get_mutable_context()
 

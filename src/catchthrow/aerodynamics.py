@@ -43,9 +43,9 @@ from catchthrow.physics import GRAVITY_MPS2
 TENNIS_BALL_DRAG_COEFFICIENT = 0.55
 AIR_DENSITY_KGPM3 = 1.2
 
-# The drag-aware predictor's fixed RK4 step. Gravity alone RK4 integrates exactly; the
-# drag's time scale is 1/(k v) ≈ 7 s, so the error (∝ h⁴) stays below a nanometre over
-# a flight (tests/test_aerodynamics.py checks it against scipy's DOP853).
+# The drag-aware predictor's fixed RK4 step. Gravity alone RK4 integrates
+# exactly; against DOP853 the drag flight is off by tens of nanometres over a
+# flight at this step (16-53 nm measured; tests/test_aerodynamics.py allows 0.1 µm).
 FLIGHT_STEP_S = 0.05
 
 

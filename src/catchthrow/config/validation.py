@@ -165,10 +165,26 @@ def _cross_field_checks(s: Scenario, check_reach: bool) -> None:
         abs(steps - round(steps)) < 1e-6, "throw.state_delay_s", Th.state_delay_s,
         f"a whole number of simulation.plant_time_step_s ({s.simulation.plant_time_step_s} s)",
     )
+    if Th.state_delay_s > 0:
+        ratio = s.simulation.time_step_s / s.simulation.plant_time_step_s
+        _require(
+            abs(ratio - round(ratio)) < 1e-6, "simulation.plant_time_step_s", s.simulation.plant_time_step_s,
+            f"a whole fraction of time_step_s ({s.simulation.time_step_s} s) with throw.state_delay_s (the delayed "
+            "state is sampled at the plant's steps, the planner reads it at the control steps)",
+        )
     F = s.flight
     _require(
         F.magnus or not any(F.spin_radps), "flight.spin_radps", F.spin_radps,
         "[0, 0, 0] unless flight.magnus is true (without the Magnus force a spin does not change the flight)",
+    )
+    default_flight = Scenario().flight
+    _require(
+        F.drag or F.drag_coefficient == default_flight.drag_coefficient, "flight.drag_coefficient",
+        F.drag_coefficient, f"{default_flight.drag_coefficient} unless flight.drag is true (it is the drag's)",
+    )
+    _require(
+        F.drag or F.magnus or F.air_density_kgpm3 == default_flight.air_density_kgpm3, "flight.air_density_kgpm3",
+        F.air_density_kgpm3, f"{default_flight.air_density_kgpm3} unless flight.drag or flight.magnus is true",
     )
     P = s.perception
     _require(

@@ -101,9 +101,17 @@ def solve_catch_ik(
     return IkResult(q, pos_err, axis_err, False)
 
 
+# Below this ratio of its smallest to largest singular value the 3×3 system
+# of `min_norm_joint_velocity` is taken as rank-deficient (a stretched arm).
+SINGULAR_RATIO = 1e-12
+
+
 def min_norm_joint_velocity(q_rad: np.ndarray, v_point_mps: np.ndarray, omega_weight: float = 0.3) -> np.ndarray:
-    """q̇ giving the ball point velocity v (exactly) with little rotation and
-    the smallest Σ (q̇_j / rated_j)²."""
+    """q̇ giving the ball point velocity v with little rotation and the
+    smallest Σ (q̇_j / rated_j)²: exactly v wherever the arm can move its
+    point in every direction; at a stretched arm (elbow and wrist straight,
+    where it cannot move the point along itself) the closest velocity it can
+    make there."""
     J = kinematics.spatial_jacobian(q_rad)
     W = np.diag(VELOCITY_LIMIT_RADPS)
     Jv = J[3:] @ W
@@ -111,14 +119,15 @@ def min_norm_joint_velocity(q_rad: np.ndarray, v_point_mps: np.ndarray, omega_we
     # min |x|² + ω² |Jw x|²  s.t. Jv x = v   (x = q̇ / rated)
     H = np.eye(7) + omega_weight**2 * Jw.T @ Jw
     Hinv_JvT = np.linalg.solve(H, Jv.T)
-    try:
-        lam = np.linalg.solve(Jv @ Hinv_JvT, v_point_mps)
-    except np.linalg.LinAlgError:
-        # A stretched arm (elbow and wrist straight): the point cannot move along
-        # the arm, Jv has rank 2 and the exact solve divides by zero (seen on some
-        # CPUs' BLAS for the wide launcher's ready posture). The least-squares
-        # multipliers give the closest velocity the arm can make there.
-        lam = np.linalg.lstsq(Jv @ Hinv_JvT, v_point_mps, rcond=None)[0]
+    A = Jv @ Hinv_JvT
+    sigma = np.linalg.svd(A, compute_uv=False)
+    if sigma[-1] > SINGULAR_RATIO * sigma[0]:
+        lam = np.linalg.solve(A, v_point_mps)
+    else:
+        # Rank 2: the exact solve divides by zero, or (a rounding away from it)
+        # returns a huge q̇; which of the two depends on the CPU's BLAS. The
+        # least-squares multipliers, cut at the same ratio, do not.
+        lam = np.linalg.lstsq(A, v_point_mps, rcond=SINGULAR_RATIO)[0]
     return W @ (Hinv_JvT @ lam)
 
 

@@ -16,25 +16,35 @@ What stays as with the local backend, and why:
   twice;
 * a worker that dies mid-trial (killed, out of memory, its node lost) costs
   that trial a retry (Ray's task `max_retries`); one task per seed, so
-  retries never duplicate a line. A seed whose retries are all used up is
+  retries never duplicate a line. A seed whose worker died on every try is
   recorded as `sim_error`, as the local pool records a seed that kills its
-  worker;
+  worker. Any other failure of the cluster (a task that could not run at
+  all, a result lost with its node) is not the trial's: the run stops with
+  one line, keeping what it recorded, and the same command resumes it;
+* a worker whose catchthrow code differs from the driver's (another commit
+  on that node) refuses the task, and the run stops saying so: its records
+  would not be the driver's;
 * each task runs the experiment's own trial function (`_run_seed`), from the
   text of the run's `scenario.yaml`, so records are the local backend's for
   the same seeds (wall-clock fields aside). The throw design and release
-  library the driver computed are sent with the tasks and put in a worker's
-  cache when it lacks them: a worker on another node uses the very same
-  design instead of computing its own.
+  library the driver computed are sent with the tasks and written into a
+  worker's cache wherever its own copy differs: a worker on another node
+  uses the very same design (a design computed on another CPU can differ in
+  its last bits).
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
+import hashlib
 import logging
 import os
 import socket
 from collections.abc import Callable, Iterator
+from pathlib import Path
 
+import catchthrow
 from catchthrow.config import scenario_from_yaml
 from catchthrow.runner.rundir import RunDir, RunDirError, atomic_write, npz_bytes
 
@@ -119,16 +129,38 @@ def _install_design_files(design_files: dict[str, bytes]) -> None:
 
     for name, data in design_files.items():
         path = cache_dir() / name
-        if not path.is_file():
+        if not path.is_file() or path.read_bytes() != data:
             atomic_write(path, data)
 
 
+class CodeMismatch(RuntimeError):
+    """A Ray worker runs other catchthrow code than the driver."""
+
+
+@functools.cache
+def package_fingerprint() -> str:
+    """A hash of every file of the installed catchthrow package (code, models,
+    shipped scenarios), by relative path: the same on every node that runs
+    the same commit."""
+    root = Path(catchthrow.__file__).parent
+    h = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def _trial_task(
-    scenario_yaml: str, trial_fn: Callable | None, save_traces: bool, design_files: dict[str, bytes], seed: int
+    scenario_yaml: str, trial_fn: Callable | None, save_traces: bool, design_files: dict[str, bytes],
+    code_fingerprint: str, seed: int,
 ) -> tuple[int, bytes, bool, bytes | None]:
     """One trial on a Ray worker → (seed, JSON line, is_sim_error, trace .npz bytes or None)."""
     from catchthrow.runner import experiment
 
+    if package_fingerprint() != code_fingerprint:
+        raise CodeMismatch(
+            f"the Ray worker on {socket.gethostname()} runs other catchthrow code than the driver "
+            "(install the same commit on every node)"
+        )
     setup = (scenario_yaml, trial_fn)
     if _WORKER_SETUP.get("setup") != setup:  # a worker process serves one run after another
         _install_design_files(design_files)
@@ -154,22 +186,27 @@ def _design_files(scenario_yaml: str) -> dict[str, bytes]:
 
 def _collect(ray, ref, seed: int, run: RunDir | None, on_done: Callable, on_error: Callable) -> None:
     """A finished task's result into the run directory: trace first, then the record line."""
-    from ray.exceptions import NodeDiedError, RayTaskError, WorkerCrashedError
+    from ray.exceptions import RayTaskError, WorkerCrashedError
 
     try:
         seed_done, line, failed, npz_data = ray.get(ref)
-    except (WorkerCrashedError, NodeDiedError):  # its worker died on every try
+    except WorkerCrashedError:  # its worker died on every try: the seed's own record, as the local pool makes it
         on_error(seed, None)
         return
-    except RayTaskError as exc:  # the task itself raised (e.g. the trial function did not unpickle)
-        on_error(seed, exc.cause if exc.cause is not None else exc)
-        return
-    except Exception as exc:  # noqa: BLE001 — e.g. a result lost with its node: that seed fails, the run goes on
-        on_error(seed, exc)
-        return
+    except RayTaskError as exc:  # the task could not run (other code on that node, an import, an unpickling)
+        cause = exc.cause if exc.cause is not None else exc
+        first_line = (str(cause).strip().splitlines() or [type(cause).__name__])[0]
+        raise RunDirError(
+            f"--backend ray: seed {seed} could not run on the cluster: {first_line}; "
+            "the trials recorded so far are kept and the same command resumes"
+        ) from None
+    except Exception as exc:  # noqa: BLE001 — a node lost with the result, the cluster gone: not the trial's failure
+        raise RunDirError(
+            f"--backend ray: the cluster lost seed {seed} ({type(exc).__name__}); "
+            "the trials recorded so far are kept and the same command resumes"
+        ) from None
     if seed_done != seed:
-        on_error(seed, ValueError(f"task for seed {seed} returned seed {seed_done}"))
-        return
+        raise RunDirError(f"--backend ray: the task for seed {seed} returned seed {seed_done}")
     if npz_data is not None and run is not None:
         run.save_trace_bytes(seed, npz_data)
     on_done(seed, line, failed)
@@ -197,7 +234,10 @@ def run_on_ray(
     with ray_session(address=address, workers=workers) as ray:
         task = ray.remote(num_cpus=1, max_retries=TRIAL_MAX_RETRIES)(_trial_task)
         # Put once, passed by reference: not serialised again for every seed.
-        shared = (ray.put(scenario_yaml), ray.put(trial_fn), run is not None, ray.put(_design_files(scenario_yaml)))
+        shared = (
+            ray.put(scenario_yaml), ray.put(trial_fn), run is not None, ray.put(_design_files(scenario_yaml)),
+            package_fingerprint(),
+        )
         queue = list(seeds)
         limit = workers or len(queue)
         in_flight: dict = {}

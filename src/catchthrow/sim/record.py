@@ -337,7 +337,7 @@ def missed_grasp_failure(outcome: MonitorOutcome) -> FailureRecord | None:
 
 def contact_failure(
     fsm_failure: FailureRecord | None, contact, landing_error_m: float | None, scenario: Scenario,
-    max_joint_speed_ratio: float | None = None,
+    max_joint_speed_ratio: float | None = None, *, fastest_joint_at: tuple[int, float] | None = None,
 ) -> FailureRecord | None:
     """Dynamic fidelity: the physical cause of a failed trial, from what the
     contact simulation measured (each with its measured quantity), or the
@@ -345,10 +345,13 @@ def contact_failure(
 
     A catch the FSM gave up on: `bounce_out` when the ball touched the hand
     (it left before the grasp held), `workspace_boundary` when it never did.
-    A trial that missed the target after the catch: `drop`, then
-    `grasp_slip` (the ball moved in the hand by more than
-    `gripper.slip_threshold_m`), `release_disturbed`, `torque_saturated`;
-    none of them: `landing_error` (decided by the caller).
+    A caught ball dropped before release: `drop`. A simulated joint above
+    its rated speed anywhere in the trace (`max_joint_speed_ratio` > 1; at
+    `fastest_joint_at` = (joint index, t)): `joint_speed_exceeded`, landed or
+    not (the iiwa's safety controller would have stopped the arm). A trial
+    that missed the target after the catch: `grasp_slip` (the ball moved in
+    the hand by more than `gripper.slip_threshold_m`), `release_disturbed`,
+    `torque_saturated`; none of them: `landing_error` (decided by the caller).
     """
     if contact is None:
         return fsm_failure
@@ -369,10 +372,11 @@ def contact_failure(
         )
     if max_joint_speed_ratio is not None and max_joint_speed_ratio > 1.0:
         # Whatever the landing: the real arm's safety controller would have stopped it there.
+        where = "" if fastest_joint_at is None else f" (joint {fastest_joint_at[0] + 1} at t = {fastest_joint_at[1]:.3f} s)"
         return FailureRecord(
             FailureReason.JOINT_SPEED_EXCEEDED,
-            f"a simulated joint reached {max_joint_speed_ratio:.3f} of its rated speed "
-            "(the iiwa's safety controller stops the arm above 1)",
+            f"a simulated joint reached {max_joint_speed_ratio:.3f} of its rated speed{where}; "
+            "the iiwa's safety controller stops the arm above 1",
         )
     if landing_error_m is not None and landing_error_m <= scenario.target.tolerance_m:
         return None
@@ -531,9 +535,16 @@ def simulated_record(
         landing = LandingRecord(point_m=_vector(point), t_s=float(outcome.landing.t_s))
         landing_error_m = float(np.hypot(*(point[:2] - target[:2])))
     t, qd = trace["t_s"], trace["qd_radps"]
-    max_joint_speed_ratio = float(np.max(np.abs(qd) / VELOCITY_LIMIT_RADPS)) if len(t) else None
+    max_joint_speed_ratio = fastest = None
+    if len(t):
+        ratios = np.abs(qd) / VELOCITY_LIMIT_RADPS
+        i, j = np.unravel_index(int(np.argmax(ratios)), ratios.shape)
+        max_joint_speed_ratio = float(ratios[i, j])
+        fastest = (int(j), float(t[i]))
     if contact is not None and error is None:
-        fsm_failure = contact_failure(fsm_failure, contact, landing_error_m, scenario, max_joint_speed_ratio)
+        fsm_failure = contact_failure(
+            fsm_failure, contact, landing_error_m, scenario, max_joint_speed_ratio, fastest_joint_at=fastest
+        )
     failure = classify_outcome(
         fsm_failure, error, landing_error_m,
         tolerance_m=scenario.target.tolerance_m, max_time_s=scenario.simulation.max_time_s, slip=slip,

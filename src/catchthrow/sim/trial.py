@@ -73,8 +73,9 @@ def run_trial(scenario: Scenario, seed: int, *, meshcat=None, launch: Launch | N
     plant.SetFreeBodySpatialVelocity(ctx, station.ball_body, SpatialVelocity(np.array(scenario.flight.spin_radps, float), launch.velocity_mps))
 
     # RK2 integrates the free ball exactly (constant acceleration), so the
-    # simulated flight IS eq. (11); the arm under inverse dynamics control is
-    # smooth at 1 ms.
+    # simulated flight IS eq. (11); with flight.drag or magnus it is second
+    # order (its landing within a micrometre of DOP853's, tested); the arm
+    # under inverse dynamics control is smooth at 1 ms.
     ResetIntegratorFromFlags(simulator, "runge_kutta2", scenario.simulation.time_step_s)
     monitor = SimulationMonitor(simulator, handles, scenario)
     simulator.set_monitor(monitor)

@@ -1,6 +1,8 @@
 """The air on the flying ball: drag and the Magnus force (`flight.drag`,
-`flight.magnus`) applied to the plant's ball body as an external force, at
-every integrator stage, from the ball's own simulated velocity and spin
+`flight.magnus`) applied to the plant's ball body as an external force
+(the kinematic fidelity's continuous plant: at every integrator stage; the
+dynamic fidelity's discrete plant: once per plant step), from the ball's own
+simulated velocity and spin
 (the model and its numbers: catchthrow/aerodynamics.py).
 
 Input `ball_state` (the free body's [quat wxyz, p, ω, v], 13, world frame);

@@ -99,7 +99,7 @@ def close_lead_s(scenario: Scenario) -> float:
 
 
 class MotionPlanner(LeafSystem):
-    def __init__(self, *, scenario: Scenario, design: ThrowDesign, q_ready_rad, trial_seed: int = 0):
+    def __init__(self, *, scenario: Scenario, design: ThrowDesign, q_ready_rad, trial_seed: int):
         super().__init__()
         self._scenario = scenario
         self._design = design
@@ -223,10 +223,12 @@ class MotionPlanner(LeafSystem):
         if self._state_delayed is not None:
             x = self._state_delayed.Eval(context)
             q_m, qd_m = np.array(x[:7]), np.array(x[7:])
-        if sigma_q or sigma_qd:
-            rng = seeds.rng("t_c_state_noise", *self._state_error_seed)
-            q_m = q_m + rng.normal(0.0, sigma_q, 7) if sigma_q else q_m
-            qd_m = qd_m + rng.normal(0.0, sigma_qd, 7) if sigma_qd else qd_m
+        # One stream each (index 0: position, 1: velocity): a velocity noise
+        # draws the same numbers whether or not there is a position noise.
+        if sigma_q:
+            q_m = q_m + seeds.rng("t_c_state_noise", *self._state_error_seed, 0).normal(0.0, sigma_q, 7)
+        if sigma_qd:
+            qd_m = qd_m + seeds.rng("t_c_state_noise", *self._state_error_seed, 1).normal(0.0, sigma_qd, 7)
         errors = {
             "t_c_state_error_rad": float(np.max(np.abs(q_m - q))),
             "t_c_state_error_radps": float(np.max(np.abs(qd_m - qd))),
