@@ -96,11 +96,12 @@ def _finger_forces(controller, context, width_m, finger_q_m):
     return controller.GetOutputPort("wsg_force").Eval(context)
 
 
-def test_gripper_controller_saturates_at_grip_force():
+def test_gripper_controller_saturates_its_squeeze_at_grip_force_and_opens_at_the_wsgs_force():
     controller = GripperController(force_limit_n=35.0)
     context = controller.CreateDefaultContext()
-    # Width errors of ±10 cm ask for ±100 N per finger at kp = 2000 N/m.
-    np.testing.assert_allclose(_finger_forces(controller, context, 0.11, 0.0), [35.0, 35.0])
+    # Width errors of about ±10 cm ask for about ±100 N per finger at kp = 2000 N/m: the squeeze
+    # stops at the grip force, the opening at the WSG 50's 80 N (the grip-force setting holds, it does not slow the release).
+    np.testing.assert_allclose(_finger_forces(controller, context, 0.11, 0.0), [80.0, 80.0])
     np.testing.assert_allclose(_finger_forces(controller, context, 0.0, 0.05), [-35.0, -35.0])
 
 
@@ -111,7 +112,7 @@ def test_diagram_wires_grip_force_into_the_gripper_controller():
     built = build_diagram(scenario, design, 300)
     controller = built.diagram.GetSubsystemByName("gripper_controller")
     context = controller.CreateDefaultContext()
-    np.testing.assert_allclose(_finger_forces(controller, context, 0.11, 0.0), [35.0, 35.0])
+    np.testing.assert_allclose(_finger_forces(controller, context, 0.11, 0.0), [80.0, 80.0])
     np.testing.assert_allclose(_finger_forces(controller, context, 0.0, 0.05), [-35.0, -35.0])
 
 

@@ -1,6 +1,8 @@
 """WSG 50 finger controller: PD on both finger joints towards a commanded
-opening, each finger's force limited to the scenario's `gripper.grip_force_n`
-(the WSG 50's rated grip force is 80 N, Schunk WSG 50 data sheet)."""
+opening. Each finger's closing force (squeezing the ball) is limited to the
+scenario's `gripper.grip_force_n`, its opening force to the WSG 50's 80 N
+(the rated grip force, Schunk WSG 50 data sheet): the gripper's grip-force
+setting limits how hard it holds, not how fast it lets go."""
 
 from __future__ import annotations
 
@@ -16,8 +18,9 @@ class GripperController(LeafSystem):
 
     Args:
         kp_npm, kd_nspm: PD gains per finger.
-        force_limit_n: each finger's force saturates at ±force_limit_n
-            (the scenario's `gripper.grip_force_n`).
+        force_limit_n: each finger's closing force saturates at
+            force_limit_n (the scenario's `gripper.grip_force_n`), its
+            opening force at FINGER_FORCE_LIMIT_N.
     """
 
     def __init__(self, *, kp_npm: float = 2000.0, kd_nspm: float = 20.0, force_limit_n: float = FINGER_FORCE_LIMIT_N):
@@ -38,7 +41,8 @@ class GripperController(LeafSystem):
         # Plain floats: two fingers, called at every integrator stage.
         half = 0.5 * float(self._width.Eval(context)[0])
         q0, q1, v0, v1 = self._state.Eval(context).tolist()
-        kp, kd, limit = self._kp, self._kd, self._force_limit_n
+        kp, kd, close, opening = self._kp, self._kd, self._force_limit_n, FINGER_FORCE_LIMIT_N
+        # A finger joint is half the opening: a negative force closes it.
         output.SetFromVector(
-            [min(max(kp * (half - q0) - kd * v0, -limit), limit), min(max(kp * (half - q1) - kd * v1, -limit), limit)]
+            [min(max(kp * (half - q0) - kd * v0, -close), opening), min(max(kp * (half - q1) - kd * v1, -close), opening)]
         )
