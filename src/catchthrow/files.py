@@ -86,3 +86,21 @@ def atomic_files_into(dest_dir: str | Path) -> Iterator[Path]:
         fsync_dir(dest_dir)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def exclusive_lock(path: str | Path) -> Iterator[None]:
+    """Hold an exclusive advisory lock on `path` (created if missing) for the
+    block, waiting for any other process that holds it: one computes what the
+    others then read. The kernel drops the lock with its process, so a kill
+    never leaves it held."""
+    import fcntl  # POSIX only, as the package
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)

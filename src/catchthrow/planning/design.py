@@ -23,7 +23,7 @@ import numpy as np
 from catchthrow import seeds
 from catchthrow.config import Scenario, dump_scenario
 from catchthrow.config.launcher import draw_launch, nominal_launch
-from catchthrow.files import atomic_write
+from catchthrow.files import atomic_write, exclusive_lock
 from catchthrow.planning import catch as catch_planner
 from catchthrow.planning.prediction import BallPrediction
 from catchthrow.planning.release import FixedRelease, min_speed_release, plan_fixed_release
@@ -298,11 +298,17 @@ def compute_library(scenario: Scenario, design: ThrowDesign) -> ReleaseLibrary |
 def _cached(path: Path, scenario: Scenario, use_cache: bool, compute, encode, decode):
     """`decode` of the cached JSON at `path`, else `compute()` written there
     (with the scenario it was computed for; atomically, so concurrent workers
-    never see half a file)."""
+    never see half a file). Processes that want the same missing design at
+    once (parallel tests, experiments side by side) wait for the first to
+    compute it, then read it: none computes it twice."""
     if use_cache and path.is_file():
         return decode(json.loads(path.read_text()))
-    value = compute()
-    if use_cache:
+    if not use_cache:
+        return compute()
+    with exclusive_lock(path.with_name(path.name + ".lock")):
+        if path.is_file():  # computed by another process while this one waited
+            return decode(json.loads(path.read_text()))
+        value = compute()
         atomic_write(path, json.dumps({"scenario": dump_scenario(scenario), **encode(value)}))
     return value
 
