@@ -193,34 +193,6 @@ def cmd_trial(args) -> int:
     return 0
 
 
-def _check_backend(args) -> None:
-    """`--address` only with `--backend ray`, and ray installed for it (one line otherwise)."""
-    if args.backend != "ray":
-        if args.address is not None:
-            raise BadInput(f"--address: {args.address!r} needs --backend ray (it names the Ray cluster to run on)")
-        return
-    from catchthrow.runner.ray_backend import ray_module
-    from catchthrow.runner.rundir import RunDirError
-
-    try:
-        ray_module()
-    except RunDirError as e:
-        raise BadInput(str(e)) from None
-
-
-def _backend_session(args):
-    """The Ray session of `--backend ray` (connected, or a local instance
-    started, before anything is written), or nothing for the local backend."""
-    import contextlib
-
-    _check_backend(args)
-    if args.backend != "ray":
-        return contextlib.nullcontext()
-    from catchthrow.runner.ray_backend import ray_session
-
-    return ray_session(address=args.address, workers=args.workers)
-
-
 def _interrupted_exit(e: KeyboardInterrupt) -> None:
     """Ctrl-C of a run: one line saying what was saved, exit 130."""
     saved = getattr(e, "summary", None)
@@ -257,13 +229,11 @@ def cmd_experiment(args) -> int:
     if estimate_h > 1.0:
         print(f"catchthrow experiment: {args.trials} trials will take about {estimate_h:.0f} h on {workers} workers "
               f"(~{per_trial_s:.0f} s per trial); Ctrl-C stops, the same command resumes", file=sys.stderr)
-    session = _backend_session(args)
     try:
-        with session:
-            summary = run_experiment(
-                scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=out,
-                force=args.force, backend=args.backend, address=args.address,
-            )
+        summary = run_experiment(
+            scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=out,
+            force=args.force, backend=args.backend, address=args.address,
+        )
     except ExperimentError as e:
         raise BadInput(str(e).splitlines()[0]) from None
     except KeyboardInterrupt as e:
@@ -282,7 +252,6 @@ def cmd_sweep(args) -> int:
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
     out = _output_path("--out", args.out, directory=True)
-    _check_backend(args)
     try:
         sweep, where = load_sweep(args.sweep, trials=args.trials)
         summaries = run_sweep(

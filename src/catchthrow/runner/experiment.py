@@ -60,7 +60,7 @@ from catchthrow.runner.rundir import (
 )
 
 __all__ = [
-    "LOCK_FILE", "SCENARIO_FILE", "TRIALS_DIR", "TRIALS_FILE", "WALL_CLOCK_FIELDS", "ExperimentError",
+    "LOCK_FILE", "SCENARIO_FILE", "TRIALS_DIR", "TRIALS_FILE", "WALL_CLOCK_FIELDS", "ExperimentError", "check_backend",
     "ExperimentInterrupted", "ExperimentSummary", "load_records", "read_records", "record_line", "run_experiment",
     "sim_error_record", "strip_wall_clock", "trace_relpath",
 ]
@@ -267,6 +267,22 @@ def _interruptible():
         signal.signal(signal.SIGINT, previous)
 
 
+def check_backend(backend: str, address: str | None, workers: int | None) -> None:
+    """ExperimentError (one line) for a backend that cannot run as asked: an
+    unknown one, an address without Ray, no worker processes on Ray, or Ray
+    not installed; before anything is computed or written."""
+    if backend not in BACKENDS:
+        raise ExperimentError(f"backend: {backend!r} is out of range (allowed: 'local' or 'ray')")
+    if address is not None and backend != "ray":
+        raise ExperimentError(f"address: {address!r} needs backend 'ray' (it names the Ray cluster to run on)")
+    if backend == "ray":
+        if workers == 0:
+            raise ExperimentError("workers: 0 (trials in this process) is for backend 'local' (allowed with ray: ≥ 1)")
+        from catchthrow.runner import ray_backend
+
+        ray_backend.ray_module()
+
+
 def _run_inline(seeds: Iterable[int], init_args: tuple, on_done: Callable) -> None:
     _init_worker(*init_args)
     for seed in seeds:
@@ -329,16 +345,7 @@ def run_experiment(
         raise ExperimentError(f"trials: {trials} is out of range (allowed: ≥ 0)")
     if workers is not None and workers < 0:
         raise ExperimentError(f"workers: {workers} is out of range (allowed: ≥ 0, or None for all cores)")
-    if backend not in BACKENDS:
-        raise ExperimentError(f"backend: {backend!r} is out of range (allowed: 'local' or 'ray')")
-    if address is not None and backend != "ray":
-        raise ExperimentError(f"address: {address!r} needs backend 'ray' (it names the Ray cluster to run on)")
-    if backend == "ray":
-        if workers == 0:
-            raise ExperimentError("workers: 0 (trials in this process) is for backend 'local' (allowed with ray: ≥ 1)")
-        from catchthrow.runner import ray_backend
-
-        ray_backend.ray_module()  # the extra is installed, or one line before anything is written
+    check_backend(backend, address, workers)
     t_start = time.perf_counter()
     if trial_fn is None:
         # The design (and the release library) once, here, before the first
@@ -352,79 +359,85 @@ def run_experiment(
                 f"{np.round(scenario.target_position_m(), 3).tolist()} m (see `catchthrow feasibility`); "
                 "--force runs the trials anyway"
             )
-    out_dir = Path(out_dir)
-    run = RunDir(out_dir).create()
-    seeds = list(range(base_seed, base_seed + trials))
-    wanted = set(seeds)
+    session = contextlib.nullcontext()
+    if backend == "ray":  # connected (or a local instance started) before anything is written
+        from catchthrow.runner import ray_backend
 
-    with run.lock(), _interruptible():
-        # The workers get the file's own text: they run exactly what it says.
-        yaml_text = run.prepare_scenario(scenario)
-        existing = {}
-        torn = not run.ends_on_whole_line()
-        for rec in run.recover_records():
-            existing.setdefault(rec["seed"], rec)
-        resumed = {s: r for s, r in existing.items() if s in wanted}
-        todo = [s for s in seeds if s not in existing]
+        session = ray_backend.ray_session(address=address, workers=workers)
+    with session:
+        out_dir = Path(out_dir)
+        run = RunDir(out_dir).create()
+        seeds = list(range(base_seed, base_seed + trials))
+        wanted = set(seeds)
 
-        new: dict[int, dict] = {}
-        ok0 = sum(1 for r in resumed.values() if r.get("success"))
-        bar = _Progress(progress, len(seeds), len(resumed), ok0, len(resumed) - ok0, scenario.name)
-        appender = run.appender()
+        with run.lock(), _interruptible():
+            # The workers get the file's own text: they run exactly what it says.
+            yaml_text = run.prepare_scenario(scenario)
+            existing = {}
+            torn = not run.ends_on_whole_line()
+            for rec in run.recover_records():
+                existing.setdefault(rec["seed"], rec)
+            resumed = {s: r for s, r in existing.items() if s in wanted}
+            todo = [s for s in seeds if s not in existing]
 
-        def on_done(seed: int, line: bytes, _failed: bool) -> None:
-            if seed in new or seed in existing:  # never twice (cannot happen; be sure)
-                return
-            appender.append(line)
-            rec = json.loads(line)
-            new[seed] = rec
-            bar.advance(bool(rec.get("success")))
+            new: dict[int, dict] = {}
+            ok0 = sum(1 for r in resumed.values() if r.get("success"))
+            bar = _Progress(progress, len(seeds), len(resumed), ok0, len(resumed) - ok0, scenario.name)
+            appender = run.appender()
 
-        def on_error(seed: int, exc: BaseException | None) -> None:
-            message = WORKER_DIED_MESSAGE if exc is None else _exception_message(exc)
-            on_done(seed, record_line(sim_error_record(scenario, seed, message)), True)
+            def on_done(seed: int, line: bytes, _failed: bool) -> None:
+                if seed in new or seed in existing:  # never twice (cannot happen; be sure)
+                    return
+                appender.append(line)
+                rec = json.loads(line)
+                new[seed] = rec
+                bar.advance(bool(rec.get("success")))
 
-        init_args = (yaml_text, trial_fn, str(out_dir) if save_traces else None)
-        n_workers = (os.cpu_count() or 1) if workers is None else workers
-        interrupted = False
-        try:
-            if todo:
-                if backend == "ray":
-                    ray_backend.run_on_ray(
-                        todo, yaml_text, trial_fn, run if save_traces else None, on_done, on_error,
-                        address=address, workers=workers,
-                    )
-                elif n_workers == 0:
-                    _run_inline(todo, init_args, on_done)
-                else:
-                    run_pooled(todo, n_workers, _run_seed, _init_worker, init_args, on_done, on_error)
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            appender.close()
-            bar.close()
+            def on_error(seed: int, exc: BaseException | None) -> None:
+                message = WORKER_DIED_MESSAGE if exc is None else _exception_message(exc)
+                on_done(seed, record_line(sim_error_record(scenario, seed, message)), True)
 
-    done = {**resumed, **new}
-    failures = Counter((r.get("failure") or {}).get("reason", "unknown") for r in done.values() if r.get("failure"))
-    summary = ExperimentSummary(
-        out_dir=out_dir,
-        scenario=scenario.name,
-        base_seed=base_seed,
-        trials=trials,
-        n_done=len(done),
-        n_new=len(new),
-        n_resumed=len(resumed),
-        n_success=sum(1 for r in done.values() if r.get("success")),
-        n_caught=sum(1 for r in done.values() if r.get("caught")),
-        n_sim_error=failures.get("sim_error", 0),
-        failures=dict(failures),
-        wall_time_s=time.perf_counter() - t_start,
-        interrupted=interrupted,
-        torn_line_repaired=torn,
-    )
-    if interrupted:
-        raise ExperimentInterrupted(summary)
-    return summary
+            init_args = (yaml_text, trial_fn, str(out_dir) if save_traces else None)
+            n_workers = (os.cpu_count() or 1) if workers is None else workers
+            interrupted = False
+            try:
+                if todo:
+                    if backend == "ray":
+                        ray_backend.run_on_ray(
+                            todo, yaml_text, trial_fn, run if save_traces else None, on_done, on_error,
+                            workers=workers,
+                        )
+                    elif n_workers == 0:
+                        _run_inline(todo, init_args, on_done)
+                    else:
+                        run_pooled(todo, n_workers, _run_seed, _init_worker, init_args, on_done, on_error)
+            except KeyboardInterrupt:
+                interrupted = True
+            finally:
+                appender.close()
+                bar.close()
+
+        done = {**resumed, **new}
+        failures = Counter((r.get("failure") or {}).get("reason", "unknown") for r in done.values() if r.get("failure"))
+        summary = ExperimentSummary(
+            out_dir=out_dir,
+            scenario=scenario.name,
+            base_seed=base_seed,
+            trials=trials,
+            n_done=len(done),
+            n_new=len(new),
+            n_resumed=len(resumed),
+            n_success=sum(1 for r in done.values() if r.get("success")),
+            n_caught=sum(1 for r in done.values() if r.get("caught")),
+            n_sim_error=failures.get("sim_error", 0),
+            failures=dict(failures),
+            wall_time_s=time.perf_counter() - t_start,
+            interrupted=interrupted,
+            torn_line_repaired=torn,
+        )
+        if interrupted:
+            raise ExperimentInterrupted(summary)
+        return summary
 
 
 def strip_wall_clock(record: dict) -> dict:

@@ -124,7 +124,7 @@ class _TraceBytes:
 
 
 def _install_design_files(design_files: dict[str, bytes]) -> None:
-    """The driver's design cache files, into this worker's cache where it lacks them."""
+    """The driver's design cache files, into this worker's cache where its own copy is missing or differs."""
     from catchthrow.planning.design import cache_dir
 
     for name, data in design_files.items():
@@ -220,37 +220,37 @@ def run_on_ray(
     on_done: Callable[[int, bytes, bool], None],
     on_error: Callable[[int, BaseException | None], None],
     *,
-    address: str | None = None,
     workers: int | None = None,
 ) -> None:
     """Run each seed as a Ray task, calling `on_done(seed, line, failed)` in
     this process as each finishes (traces written into `run` first; None: no
     traces), or `on_error(seed, exc)` (None: its worker died on every try).
+    Inside a `ray_session` (run_experiment opens one).
 
     At most `workers` trials are in flight at once (None: every seed is
     submitted, and the cluster runs as many as it has CPUs). On any exception
     (Ctrl-C) the tasks still pending are cancelled.
     """
-    with ray_session(address=address, workers=workers) as ray:
-        task = ray.remote(num_cpus=1, max_retries=TRIAL_MAX_RETRIES)(_trial_task)
-        # Put once, passed by reference: not serialised again for every seed.
-        shared = (
-            ray.put(scenario_yaml), ray.put(trial_fn), run is not None, ray.put(_design_files(scenario_yaml)),
-            package_fingerprint(),
-        )
-        queue = list(seeds)
-        limit = workers or len(queue)
-        in_flight: dict = {}
-        try:
-            while queue or in_flight:
-                while queue and len(in_flight) < limit:
-                    seed = queue.pop(0)
-                    in_flight[task.remote(*shared, seed)] = seed
-                ready, _ = ray.wait(list(in_flight), num_returns=1)
-                for ref in ready:
-                    _collect(ray, ref, in_flight.pop(ref), run, on_done, on_error)
-        except BaseException:
-            for ref in in_flight:
-                with contextlib.suppress(Exception):
-                    ray.cancel(ref, force=True)
-            raise
+    ray = ray_module()
+    task = ray.remote(num_cpus=1, max_retries=TRIAL_MAX_RETRIES)(_trial_task)
+    # Put once, passed by reference: not serialised again for every seed.
+    shared = (
+        ray.put(scenario_yaml), ray.put(trial_fn), run is not None, ray.put(_design_files(scenario_yaml)),
+        package_fingerprint(),
+    )
+    queue = list(seeds)
+    limit = workers or len(queue)
+    in_flight: dict = {}
+    try:
+        while queue or in_flight:
+            while queue and len(in_flight) < limit:
+                seed = queue.pop(0)
+                in_flight[task.remote(*shared, seed)] = seed
+            ready, _ = ray.wait(list(in_flight), num_returns=1)
+            for ref in ready:
+                _collect(ray, ref, in_flight.pop(ref), run, on_done, on_error)
+    except BaseException:
+        for ref in in_flight:
+            with contextlib.suppress(Exception):
+                ray.cancel(ref, force=True)
+        raise

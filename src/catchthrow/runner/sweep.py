@@ -425,18 +425,17 @@ def run_sweep(
     from a cell's run directory; ExperimentInterrupted on Ctrl-C (the same
     call resumes).
     """
-    from catchthrow.runner.experiment import run_experiment
+    from catchthrow.runner.experiment import check_backend, run_experiment
 
-    if backend == "ray":
-        from catchthrow.runner import ray_backend
-
-        ray_backend.ray_module()
+    check_backend(backend, address, workers)  # before any cell's design is computed
     cells = cell_scenarios(sweep, where)
     sweep_dir = SweepDir(out_dir)
     sweep_dir.check_same(sweep)
     _check_designs(cells, where)
     session = contextlib.nullcontext()
     if backend == "ray":
+        from catchthrow.runner import ray_backend
+
         session = ray_backend.ray_session(address=address, workers=workers)
     summaries = []
     with session:
