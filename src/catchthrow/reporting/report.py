@@ -32,9 +32,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from catchthrow.aerodynamics import BallAerodynamics, landing_with_aerodynamics
+from catchthrow.aerodynamics import BallAerodynamics
 from catchthrow.config import Scenario
-from catchthrow.planning import ballistics
 from catchthrow.reporting import stats
 from catchthrow.reporting.plots import figure5_ee_velocity, trial_figures
 from catchthrow.runner.rundir import (
@@ -46,6 +45,7 @@ from catchthrow.runner.rundir import (
     atomic_write,
     scenario_diff,
 )
+from catchthrow.sim.record import landing_from_release
 
 REPORT_FILE = "report.md"
 SCATTER_FILE = "landing_scatter.png"
@@ -377,23 +377,18 @@ def palm_tilt_lines(records: list[dict]) -> list[str]:
     return ["", "Palm tilt from facing the oncoming ball, at the catch: " + "; ".join(parts) + "."]
 
 
-def eq11_landing_residual_m(records: list[dict], ball_radius_m: float, air: BallAerodynamics | None = None):
+def eq11_landing_residual_m(records: list[dict], ball_radius_m: float, scenario: Scenario | None = None):
     """(max |recorded landing − eq. 11 from the recorded release|, how many) over landed trials.
-    With `air` (drag or Magnus on) the flight model is integrated from the release instead."""
+    With the scenario's drag or Magnus on, its flight model is integrated from the release instead
+    (`sim.record.landing_from_release`)."""
     worst, n = 0.0, 0
     for r in records:
         rel, land = r.get("release"), r.get("landing")
         if not rel or not land or rel.get("ball_velocity_mps") is None or r.get("target_m") is None:
             continue
-        z = float(r["target_m"][2]) + ball_radius_m
-        if air is not None and air.active:
-            spin = rel.get("ball_angular_velocity_radps") or [0.0, 0.0, 0.0]
-            hit = landing_with_aerodynamics(air, rel["p_r_m"], rel["ball_velocity_mps"], spin, z)
-            if hit is None:
-                continue
-            point = hit[0]
-        else:
-            point, _ = ballistics.landing(rel["p_r_m"], rel["ball_velocity_mps"], z)
+        point = landing_from_release(r, float(r["target_m"][2]) + ball_radius_m, scenario)
+        if point is None:
+            continue
         worst = max(worst, float(np.linalg.norm(np.asarray(point) - np.asarray(land["point_m"]))))
         n += 1
     return worst, n
@@ -844,7 +839,7 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
     lines += _further(s)
     radius_m = (scen or Scenario()).ball.radius_m
     air = BallAerodynamics.of_scenario(scen or Scenario())
-    residual, n_checked = eq11_landing_residual_m(records, radius_m, air)
+    residual, n_checked = eq11_landing_residual_m(records, radius_m, scen)
     if n_checked:
         model = (
             "eq. (11)" if not air.active

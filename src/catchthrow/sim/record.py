@@ -21,8 +21,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from catchthrow.aerodynamics import BallAerodynamics, landing_with_aerodynamics
 from catchthrow.config import Scenario
 from catchthrow.config.launcher import Launch, draw_launch
+from catchthrow.planning import ballistics
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.fsm import Mode
 from catchthrow.robot import kinematics
@@ -645,3 +647,20 @@ def record_problem(record) -> str | None:
     if record["success"] and not record["caught"]:
         return "success: true for a ball not caught"
     return None
+
+
+def landing_from_release(record: dict, z_plane_m: float, scenario: Scenario | None = None) -> np.ndarray | None:
+    """Eq. (11) re-integrated from the recorded release state; with the
+    scenario's `flight` drag or Magnus on, its flight model integrated
+    independently of the simulator (catchthrow/aerodynamics.py), from the
+    recorded release state and spin (None: it never comes down through the
+    plane). The one check of every reported landing: the trial's tests and
+    the report's residual line."""
+    rel = record["release"]
+    air = None if scenario is None else BallAerodynamics.of_scenario(scenario)
+    if air is not None and air.active:
+        spin = rel.get("ball_angular_velocity_radps") or [0.0, 0.0, 0.0]
+        hit = landing_with_aerodynamics(air, rel["p_r_m"], rel["ball_velocity_mps"], spin, z_plane_m)
+        return None if hit is None else hit[0]
+    point, _ = ballistics.landing(rel["p_r_m"], rel["ball_velocity_mps"], z_plane_m)
+    return point

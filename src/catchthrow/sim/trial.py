@@ -20,7 +20,7 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
-from catchthrow.aerodynamics import BallAerodynamics, landing_with_aerodynamics, position_with_aerodynamics
+from catchthrow.aerodynamics import BallAerodynamics, position_with_aerodynamics
 from catchthrow.config import Scenario, dump_scenario, scenario_from_yaml
 from catchthrow.config.launcher import Launch, draw_launch
 from catchthrow.planning import ballistics
@@ -31,7 +31,7 @@ from catchthrow.robot.control_plant import make_control_plant
 from catchthrow.robot.limits import TORQUE_LIMIT_NM
 from catchthrow.sim.diagram import build_diagram
 from catchthrow.sim.monitor import SimulationMonitor
-from catchthrow.sim.record import PerceptionRecord, classify_outcome, simulated_record
+from catchthrow.sim.record import PerceptionRecord, classify_outcome, landing_from_release, simulated_record
 
 __all__ = ["TrialResult", "classify_outcome", "landing_from_release", "perception_metrics", "run_trial"]
 
@@ -153,18 +153,3 @@ def _throw_dynamics(scenario: Scenario, throw: ThrowPlan) -> tuple[float, float]
         tau = plant.CalcInverseDynamics(ctx, qddi, forces)
         peak = max(peak, float(np.max(np.abs(tau) / TORQUE_LIMIT_NM)))
     return gamma, peak
-
-
-def landing_from_release(record: dict, z_plane_m: float, scenario: Scenario | None = None) -> np.ndarray:
-    """Eq. (11) re-integrated from the recorded release state; with the
-    scenario's `flight` drag or Magnus on, its flight model integrated
-    independently of the simulator (catchthrow/aerodynamics.py), from the
-    recorded release state and spin."""
-    rel = record["release"]
-    air = None if scenario is None else BallAerodynamics.of_scenario(scenario)
-    if air is not None and air.active:
-        spin = rel.get("ball_angular_velocity_radps") or [0.0, 0.0, 0.0]
-        hit = landing_with_aerodynamics(air, rel["p_r_m"], rel["ball_velocity_mps"], spin, z_plane_m)
-        return None if hit is None else hit[0]
-    point, _ = ballistics.landing(rel["p_r_m"], rel["ball_velocity_mps"], z_plane_m)
-    return point
