@@ -62,7 +62,7 @@ class BallAerodynamics:
 
     @property
     def area_m2(self) -> float:
-        return math.pi * self.radius_m**2
+        return frontal_area_m2(self.radius_m)
 
     @property
     def drag_per_m(self) -> float:
@@ -89,11 +89,15 @@ class BallAerodynamics:
         return self.drag_per_m if model_drag else 0.0
 
 
+def frontal_area_m2(radius_m: float) -> float:
+    """A = π r², the ball's cross-section against the air."""
+    return math.pi * radius_m**2
+
+
 def drag_force_n(v_mps, *, radius_m: float, drag_coefficient: float, air_density_kgpm3: float) -> np.ndarray:
     """−½ ρ C_d A |v| v: opposes the velocity, grows with its square."""
     v = np.asarray(v_mps, dtype=float)
-    area = math.pi * radius_m**2
-    return -0.5 * air_density_kgpm3 * drag_coefficient * area * float(np.linalg.norm(v)) * v
+    return -0.5 * air_density_kgpm3 * drag_coefficient * frontal_area_m2(radius_m) * float(np.linalg.norm(v)) * v
 
 
 def lift_coefficient(speed_mps: float, spin_speed_mps: float) -> float:
@@ -112,7 +116,7 @@ def magnus_force_n(v_mps, omega_radps, *, radius_m: float, air_density_kgpm3: fl
         return np.zeros(3)
     spin_speed_mps = radius_m * norm_wxv / speed  # r |ω⊥|
     c_l = lift_coefficient(speed, spin_speed_mps)
-    return 0.5 * air_density_kgpm3 * c_l * math.pi * radius_m**2 * speed**2 * (w_cross_v / norm_wxv)
+    return 0.5 * air_density_kgpm3 * c_l * math.pi * radius_m**2 * speed**2 * (w_cross_v / norm_wxv)  # ½ ρ C_L A v²
 
 
 def aerodynamic_force_n(model: BallAerodynamics, v_mps, omega_radps) -> np.ndarray:
