@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import DiscreteTimeDelay, Saturation
+from pydrake.systems.primitives import Demultiplexer, DiscreteTimeDelay, Saturation
 
 from catchthrow.aerodynamics import BallAerodynamics
 from catchthrow.config import Scenario
@@ -38,7 +38,7 @@ from catchthrow.systems.camera import Camera, add_camera
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import GripperController
 from catchthrow.systems.payload_switch import PayloadSwitch
-from catchthrow.systems.planner import DYNAMIC_CONFIRMATION_DELAY_S, MotionPlanner
+from catchthrow.systems.planner import DYNAMIC_CONFIRMATION_DELAY_S, REFERENCE_SIZES, MotionPlanner
 from catchthrow.systems.station import Station, add_station
 from catchthrow.systems.tactile_sensor import FingerTactileSensor
 
@@ -54,6 +54,15 @@ class CatchThrowDiagram:
     camera: Camera | None = None
     # The arm's torque command before the torque limit (dynamic: the payload switch's output).
     torque_command: OutputPort | None = None
+    # The systems that draw from the trial's seed (each has a `trial_seed` parameter).
+    seeded: tuple = ()
+
+    def start_trial(self, root_context, seed: int) -> None:
+        """Make `root_context` (at the diagram's defaults) trial `seed`'s:
+        the seed of every seeded system. The diagram is built once and run
+        for trial after trial (sim/trial.py)."""
+        for system in self.seeded:
+            system.trial_seed.set(system.GetMyMutableContextFromRoot(root_context), seed)
 
 
 def finger_gains(scenario: Scenario) -> dict:
@@ -84,9 +93,10 @@ def add_live_view(builder: DiagramBuilder, station: Station, meshcat) -> None:
 
 
 def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, meshcat=None) -> CatchThrowDiagram:
-    """The whole diagram for one trial of `scenario` with its offline throw
+    """The whole diagram for trials of `scenario` with its offline throw
     `design` (`planning.design.load_design`); `trial_seed` seeds the grasp
-    selector and the perception noise."""
+    selector and the perception noise (the default of their `trial_seed`
+    parameters: `CatchThrowDiagram.start_trial` sets another trial's)."""
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
     plant = station.plant
@@ -142,6 +152,9 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
         ),
     )
     builder.Connect(predictor.GetOutputPort("prediction"), selector.GetInputPort("prediction"))
+    seeded = [selector]
+    if camera is not None:
+        seeded.append(predictor)
 
     planner = builder.AddNamedSystem(
         "motion_planner",
@@ -182,6 +195,12 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
         builder.Connect(plant.get_contact_results_output_port(), tactile.GetInputPort("contact_results"))
         builder.Connect(plant.get_state_output_port(station.iiwa), tactile.GetInputPort("iiwa_state"))
         builder.Connect(tactile.GetOutputPort("ball_in_hand"), planner.GetInputPort("ball_in_hand"))
+        seeded.append(tactile)
+
+    # The planner's reference in one Python evaluation, split in C++.
+    reference = builder.AddNamedSystem("reference_split", Demultiplexer(list(REFERENCE_SIZES)))
+    builder.Connect(planner.GetOutputPort("reference"), reference.get_input_port())
+    desired_state, desired_acceleration, desired_width = (reference.get_output_port(i) for i in range(3))
 
     c = scenario.controller
     n = kinematics.NUM_JOINTS
@@ -192,10 +211,8 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
         ),
     )
     builder.Connect(plant.get_state_output_port(station.iiwa), controller.get_input_port_estimated_state())
-    builder.Connect(planner.GetOutputPort("iiwa_desired_state"), controller.get_input_port_desired_state())
-    builder.Connect(
-        planner.GetOutputPort("iiwa_desired_acceleration"), controller.get_input_port_desired_acceleration()
-    )
+    builder.Connect(desired_state, controller.get_input_port_desired_state())
+    builder.Connect(desired_acceleration, controller.get_input_port_desired_acceleration())
     torque_command = controller.get_output_port_control()
     if scenario.simulation.fidelity == "dynamic":
         # From t_c to release the arm carries the ball: a second controller
@@ -208,10 +225,8 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
             ),
         )
         builder.Connect(plant.get_state_output_port(station.iiwa), holding.get_input_port_estimated_state())
-        builder.Connect(planner.GetOutputPort("iiwa_desired_state"), holding.get_input_port_desired_state())
-        builder.Connect(
-            planner.GetOutputPort("iiwa_desired_acceleration"), holding.get_input_port_desired_acceleration()
-        )
+        builder.Connect(desired_state, holding.get_input_port_desired_state())
+        builder.Connect(desired_acceleration, holding.get_input_port_desired_acceleration())
         switch = builder.AddNamedSystem("payload_switch", PayloadSwitch(n))
         builder.Connect(controller.get_output_port_control(), switch.GetInputPort("free"))
         builder.Connect(holding.get_output_port_control(), switch.GetInputPort("holding"))
@@ -224,7 +239,7 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
     gripper = builder.AddNamedSystem(
         "gripper_controller", GripperController(force_limit_n=scenario.gripper.grip_force_n, **finger_gains(scenario))
     )
-    builder.Connect(planner.GetOutputPort("desired_width"), gripper.GetInputPort("desired_width"))
+    builder.Connect(desired_width, gripper.GetInputPort("desired_width"))
     builder.Connect(plant.get_state_output_port(station.wsg), gripper.GetInputPort("wsg_state"))
     builder.Connect(gripper.GetOutputPort("wsg_force"), plant.get_actuation_input_port(station.wsg))
 
@@ -232,4 +247,6 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
         add_live_view(builder, station, meshcat)
     diagram = builder.Build()
     diagram.set_name("catch_to_throw")
-    return CatchThrowDiagram(diagram, station, predictor, selector, planner, controller, camera, torque_command)
+    return CatchThrowDiagram(
+        diagram, station, predictor, selector, planner, controller, camera, torque_command, (*seeded, planner)
+    )

@@ -1,5 +1,12 @@
 """One seeded catch-to-throw trial: build the diagram, simulate, record.
 
+The diagram is built once per process and scenario and run for trial after
+trial: its context is reset to the defaults and made the trial's
+(`CatchThrowDiagram.start_trial`), which gives the records and traces a
+diagram built for the trial gives (`scripts/compare_records.py`), without
+the build and, with the camera, without a new renderer's first frames
+(about 0.2 s of a camera trial; benchmarks/profiles.md).
+
 `run_trial(scenario, seed)` returns a `TrialResult` with the SPEC §5 record
 (the JSON dict of a `sim.record.TrialRecord`) and the trace (numpy arrays at
 the simulation rate). The record is laid out in sim/record.py; here is what
@@ -29,7 +36,7 @@ from catchthrow.planning.fsm import FsmState
 from catchthrow.planning.throw import ThrowPlan
 from catchthrow.robot.control_plant import make_control_plant
 from catchthrow.robot.limits import TORQUE_LIMIT_NM
-from catchthrow.sim.diagram import build_diagram
+from catchthrow.sim.diagram import CatchThrowDiagram, build_diagram
 from catchthrow.sim.monitor import SimulationMonitor
 from catchthrow.sim.record import PerceptionRecord, classify_outcome, landing_from_release, simulated_record
 
@@ -48,6 +55,35 @@ def _control_plant_for(scenario_yaml: str):
     return plant, plant.CreateDefaultContext()
 
 
+# This process's diagrams and simulators, by scenario (its YAML), the most
+# recently used last; a few, since each holds a renderer with the camera.
+_BUILT: dict[str, tuple[CatchThrowDiagram, Simulator]] = {}
+_BUILT_MAX = 2
+
+
+def _simulator_for(scenario: Scenario, seed: int, meshcat) -> tuple[CatchThrowDiagram, Simulator]:
+    """The diagram and simulator for trial `seed`: this process's for the
+    scenario, its context reset to the defaults (time 0) and set to the
+    seed; built first if there is none. With `meshcat`, built for the trial."""
+    if meshcat is not None:
+        handles = build_diagram(scenario, load_design(scenario), seed, meshcat=meshcat)
+        return handles, Simulator(handles.diagram)
+    key = dump_scenario(scenario)
+    built = _BUILT.pop(key, None)
+    if built is None:
+        handles = build_diagram(scenario, load_design(scenario), seed)
+        built = (handles, Simulator(handles.diagram))
+    _BUILT[key] = built
+    while len(_BUILT) > _BUILT_MAX:
+        _BUILT.pop(next(iter(_BUILT)))
+    handles, simulator = built
+    root = simulator.get_mutable_context()
+    handles.diagram.SetDefaultContext(root)
+    root.SetTime(0.0)
+    handles.start_trial(root, seed)
+    return built
+
+
 def run_trial(scenario: Scenario, seed: int, *, meshcat=None, launch: Launch | None = None) -> TrialResult:
     """One trial. With `meshcat` (a pydrake Meshcat) it is drawn there live,
     contact forces included, at no faster than real time. `launch`: this
@@ -56,11 +92,10 @@ def run_trial(scenario: Scenario, seed: int, *, meshcat=None, launch: Launch | N
     wall_start = time.perf_counter()
     design = load_design(scenario)
     launch = draw_launch(scenario, seed) if launch is None else launch
-    handles = build_diagram(scenario, design, seed, meshcat=meshcat)
-    diagram, station = handles.diagram, handles.station
+    handles, simulator = _simulator_for(scenario, seed, meshcat)
+    station = handles.station
     plant = station.plant
 
-    simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(0.0 if meshcat is None else 1.0)
     root = simulator.get_mutable_context()
     ctx = plant.GetMyMutableContextFromRoot(root)
@@ -85,6 +120,7 @@ def run_trial(scenario: Scenario, seed: int, *, meshcat=None, launch: Launch | N
         simulator.AdvanceTo(scenario.simulation.max_time_s)
     except Exception as e:  # recorded, never raised past the trial
         error = f"{type(e).__name__}: {e}"
+        _BUILT.pop(dump_scenario(scenario), None)  # the next trial builds its own
     fsm = handles.planner.fsm(handles.planner.GetMyContextFromRoot(root))
     trace = monitor.trace()
     trace["base_height_m"] = np.array(scenario.robot.base_height_m)

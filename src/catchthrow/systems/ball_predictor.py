@@ -36,8 +36,12 @@ class GroundTruthBallPredictor(LeafSystem):
         # latest delivered one.
         self._samples = self.DeclareAbstractState(AbstractValue.Make(_Samples(((), None))))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
+        # The state's delivered sample, flown on: computed again only when the state changes.
         self._prediction = self.DeclareAbstractOutputPort(
-            "prediction", lambda: AbstractValue.Make(None), self._calc_prediction
+            "prediction",
+            lambda: AbstractValue.Make(None),
+            self._calc_prediction,
+            prerequisites_of_calc={self.abstract_state_ticket(self._samples)},
         )
 
     def _update(self, context, state):

@@ -31,6 +31,7 @@ from catchthrow.config import Perception
 from catchthrow.perception import ball_estimation as perception
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.planning.prediction import BallPrediction
+from catchthrow.systems.trial_seed import TrialSeedParameter
 
 # A prediction must be this certain this far ahead before the arm acts on it.
 USABLE_HORIZON_S = 0.3
@@ -71,7 +72,8 @@ class CameraBallTracker(LeafSystem):
         self._cfg = perception_cfg
         self._r = ball_radius_m
         self._eye = np.asarray(camera_position_m, float)
-        self._seed = list(seed)
+        self._random_seed = int(seed[0])
+        self.trial_seed = TrialSeedParameter(self, seed[1])
         self._frame_period_s = 1.0 / perception_cfg.frame_rate_hz
         self._cloud = self.DeclareAbstractInputPort(
             "point_cloud", AbstractValue.Make(PointCloud(0, Fields(BaseField.kXYZs | BaseField.kRGBs)))
@@ -113,7 +115,7 @@ class CameraBallTracker(LeafSystem):
             pts = xyz[:, mask].astype(float)
             sigma_d = self._cfg.depth_noise_std_m
             if sigma_d > 0:
-                rng = seeds.rng("camera_noise", *self._seed, s.frames_seen)
+                rng = seeds.rng("camera_noise", self._random_seed, self.trial_seed.get(context), s.frames_seen)
                 rays = pts - self._eye[:, None]
                 rays /= np.linalg.norm(rays, axis=0)
                 pts = pts + rays * rng.normal(0.0, sigma_d, size=n)

@@ -30,6 +30,7 @@ from pydrake.systems.framework import LeafSystem
 from catchthrow import seeds
 from catchthrow.config import Catch
 from catchthrow.planning.catch import SHOULDER_HEIGHT_M, CatchPlan, NoCatch, plan_catch_for
+from catchthrow.systems.trial_seed import TrialSeedParameter
 
 REPLAN_SHIFT_M = 0.005
 # How far ahead a provisional NoCatch looks for the ball's closest approach
@@ -79,7 +80,7 @@ class GraspSelector(LeafSystem):
         self._cfg = catch
         self._base_m = np.asarray(base_m, float)
         self._q_ready = np.asarray(q_ready_rad, float)
-        self._trial_seed = int(trial_seed)
+        self.trial_seed = TrialSeedParameter(self, trial_seed)
         self._prediction = self.DeclareAbstractInputPort("prediction", AbstractValue.Make(None))
         self._state = self.DeclareAbstractState(AbstractValue.Make(SelectorState()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(catch.replan_period_s, 0.0, self._update)
@@ -88,7 +89,14 @@ class GraspSelector(LeafSystem):
             # re-plan tick (up to replan_period_s later: at the edge of reach
             # those milliseconds decide the catch).
             self.DeclarePeriodicUnrestrictedUpdateEvent(step_s, 0.0, self._first_plan)
-        self.DeclareAbstractOutputPort("catch_plan", lambda: AbstractValue.Make(None), self._calc_plan)
+        # The plan is the state's: computed again only when the state changes
+        # (not at every integrator stage).
+        self.DeclareAbstractOutputPort(
+            "catch_plan",
+            lambda: AbstractValue.Make(None),
+            self._calc_plan,
+            prerequisites_of_calc={self.abstract_state_ticket(self._state)},
+        )
 
     def _first_plan(self, context, state):
         """The first plan, between re-plan ticks (on a tick `_update` makes it)."""
@@ -128,7 +136,7 @@ class GraspSelector(LeafSystem):
                 if self._path_shift_m(prediction, s.pending_prediction, t) < REPLAN_SHIFT_M:
                     return  # the same path as last time: the same answer
             q_now, qd_now = self._q_ready, np.zeros(7)
-        rng = seeds.rng("grasp_selector", self._cfg.selector_seed, self._trial_seed, s.calls)
+        rng = seeds.rng("grasp_selector", self._cfg.selector_seed, self.trial_seed.get(context), s.calls)
         # The time-optimal rescue for a first plan, and to re-plan one: a
         # Hermite plan in hand is kept when its re-plan finds none, as before.
         rescue = not isinstance(plan, CatchPlan) or plan.motion == "time_optimal"

@@ -16,7 +16,10 @@ ball slips: the simulation monitor checks both on the plant and ends the trial
 (`missed_grasp`, `grasp_slip`, sim/monitor.py).
 Outputs: `iiwa_desired_state` (14), `iiwa_desired_acceleration` (7, the
 reference's q̈: the inverse dynamics controller's feed-forward),
-`desired_width` (1, m), `fsm` (FsmState).
+`desired_width` (1, m), `fsm` (FsmState); and `reference` (22: the three
+above in one vector, [q, q̇, q̈, width], from one evaluation). The diagram
+reads `reference` through a C++ `Demultiplexer`: one Python call per
+integrator stage instead of three (sim/diagram.py).
 
 In `dynamic` fidelity the grasp is made by contact, and confirmed from what
 a real hand senses (input `wsg_state`, 4: the finger joints' positions and
@@ -56,6 +59,7 @@ from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.planning.release_trim import TrimResult, trim_release
 from catchthrow.planning.throw import ThrowRejected, plan_throw, throw_velocity_limit_radps
 from catchthrow.robot import kinematics, models
+from catchthrow.systems.trial_seed import TrialSeedParameter
 
 # A ball that has not been caught this long after the planned intercept is gone.
 MISS_GRACE_S = 0.08
@@ -98,6 +102,10 @@ def close_lead_s(scenario: Scenario) -> float:
     return (g.preclose_width_m - 2 * scenario.ball.radius_m) / 2 / g.finger_speed_mps
 
 
+# The `reference` output's parts: desired state (q, q̇), desired q̈, finger opening.
+REFERENCE_SIZES = (14, 7, 1)
+
+
 class MotionPlanner(LeafSystem):
     def __init__(self, *, scenario: Scenario, design: ThrowDesign, q_ready_rad, trial_seed: int):
         super().__init__()
@@ -113,7 +121,8 @@ class MotionPlanner(LeafSystem):
         if th.state_delay_s > 0:
             self._state_delayed = self.DeclareVectorInputPort("iiwa_state_delayed", BasicVector(14))
         self._state_noise = (th.state_noise_position_std_rad, th.state_noise_velocity_std_radps)
-        self._state_error_seed = (scenario.random_seed, trial_seed)
+        self._random_seed = scenario.random_seed
+        self.trial_seed = TrialSeedParameter(self, trial_seed)
         self._dynamic = scenario.simulation.fidelity == "dynamic"
         if design.library is not None:
             online_release.warm_up(design.library, scenario.throw.order)
@@ -129,6 +138,7 @@ class MotionPlanner(LeafSystem):
         self.DeclareVectorOutputPort("iiwa_desired_state", BasicVector(14), self._calc_desired)
         self.DeclareVectorOutputPort("iiwa_desired_acceleration", BasicVector(7), self._calc_desired_acceleration)
         self.DeclareVectorOutputPort("desired_width", BasicVector(1), self._calc_width)
+        self.DeclareVectorOutputPort("reference", BasicVector(sum(REFERENCE_SIZES)), self._calc_reference)
         # The FSM output depends on the state alone (the camera tracker reads
         # it, and feeds the planner: no algebraic loop).
         self.DeclareAbstractOutputPort(
@@ -225,10 +235,11 @@ class MotionPlanner(LeafSystem):
             q_m, qd_m = np.array(x[:7]), np.array(x[7:])
         # One stream each (index 0: position, 1: velocity): a velocity noise
         # draws the same numbers whether or not there is a position noise.
+        error_seed = (self._random_seed, self.trial_seed.get(context))
         if sigma_q:
-            q_m = q_m + seeds.rng("t_c_state_noise", *self._state_error_seed, 0).normal(0.0, sigma_q, 7)
+            q_m = q_m + seeds.rng("t_c_state_noise", *error_seed, 0).normal(0.0, sigma_q, 7)
         if sigma_qd:
-            qd_m = qd_m + seeds.rng("t_c_state_noise", *self._state_error_seed, 1).normal(0.0, sigma_qd, 7)
+            qd_m = qd_m + seeds.rng("t_c_state_noise", *error_seed, 1).normal(0.0, sigma_qd, 7)
         errors = {
             "t_c_state_error_rad": float(np.max(np.abs(q_m - q))),
             "t_c_state_error_radps": float(np.max(np.abs(qd_m - qd))),
@@ -306,23 +317,35 @@ class MotionPlanner(LeafSystem):
         plan = fsm.catch_plan if fsm.catch_plan is not None else self._catch_plan.Eval(context)
         return plan.trajectory if isinstance(plan, CatchPlan) else None
 
-    def _calc_desired(self, context, output):
+    def _desired(self, context) -> tuple[np.ndarray, np.ndarray]:
+        """(q, q̇) of the reference now: the ready posture before a plan, the end of the trajectory after it."""
         traj, t = self._reference_trajectory(context), context.get_time()
         if traj is None:
-            q, qd = self._q_ready, np.zeros(7)
-        elif t >= traj.end_time_s:
-            q, qd = traj.position(traj.end_time_s), np.zeros(7)
-        else:
-            q, qd = traj.state(t)
-        output.SetFromVector(np.concatenate([q, qd]))
+            return self._q_ready, np.zeros(7)
+        if t >= traj.end_time_s:
+            return traj.position(traj.end_time_s), np.zeros(7)
+        return traj.state(t)
 
-    def _calc_desired_acceleration(self, context, output):
+    def _desired_acceleration(self, context) -> np.ndarray:
         traj, t = self._reference_trajectory(context), context.get_time()
         at_rest = traj is None or t >= traj.end_time_s
-        output.SetFromVector(np.zeros(7) if at_rest else traj.acceleration(t))
+        return np.zeros(7) if at_rest else traj.acceleration(t)
+
+    def _width(self, context) -> float:
+        return self.width_at(context.get_abstract_state(self._fsm).get_value(), context.get_time())
+
+    def _calc_desired(self, context, output):
+        output.SetFromVector(np.concatenate(self._desired(context)))
+
+    def _calc_desired_acceleration(self, context, output):
+        output.SetFromVector(self._desired_acceleration(context))
 
     def _calc_width(self, context, output):
-        output.SetFromVector([self.width_at(context.get_abstract_state(self._fsm).get_value(), context.get_time())])
+        output.SetFromVector([self._width(context)])
+
+    def _calc_reference(self, context, output):
+        q, qd = self._desired(context)
+        output.SetFromVector(np.concatenate([q, qd, self._desired_acceleration(context), [self._width(context)]]))
 
     def width_at(self, fsm: FsmState, t: float) -> float:
         """Open (kinematic) or pre-closed then closing at the finger speed

@@ -29,6 +29,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from catchthrow import seeds
 from catchthrow.robot import kinematics
+from catchthrow.systems.trial_seed import TrialSeedParameter
 
 
 def ball_contacts(results: ContactResults, ball_body_index):
@@ -51,7 +52,8 @@ class FingerTactileSensor(LeafSystem):
         self._base_m = np.asarray(base_m, float)
         self._noise_std_m = float(noise_std_m)
         self._step_s = float(step_s)
-        self._seed = list(seed)
+        self._random_seed = int(seed[0])
+        self.trial_seed = TrialSeedParameter(self, seed[1])
         self._contacts = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self._iiwa_state = self.DeclareVectorInputPort("iiwa_state", BasicVector(14))
         self.DeclareAbstractOutputPort("ball_in_hand", lambda: AbstractValue.Make(None), self._calc)
@@ -78,6 +80,6 @@ class FingerTactileSensor(LeafSystem):
         pads_G = [R.T @ (p - p_WG) for p in points]
         if self._noise_std_m > 0:
             step = int(round(context.get_time() / self._step_s))
-            rng = seeds.rng("tactile_noise", *self._seed, step)
+            rng = seeds.rng("tactile_noise", self._random_seed, self.trial_seed.get(context), step)
             pads_G = [p + rng.normal(0.0, self._noise_std_m, 3) for p in pads_G]
         output.set_value(0.5 * (pads_G[0] + pads_G[1]))
