@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.perception import BaseField, Fields, PointCloud
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import EventStatus, LeafSystem
 
 from catchthrow import seeds
 from catchthrow.config import Perception
@@ -100,8 +100,10 @@ class CameraBallTracker(LeafSystem):
             if mode in (Mode.IDLE, Mode.PRE_GRASP):
                 new = self._process_frame(context, new, t)
         new = self._deliver(new, t)
-        if new is not s:
-            state.get_mutable_abstract_state(self._state).set_value(new)
+        if new is s:
+            return EventStatus.DidNothing()  # the context keeps its state (and its cached outputs)
+        state.get_mutable_abstract_state(self._state).set_value(new)
+        return EventStatus.Succeeded()
 
     def _process_frame(self, context, s: TrackerState, t: float) -> TrackerState:
         wall0 = time.perf_counter()

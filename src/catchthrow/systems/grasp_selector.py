@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import EventStatus, LeafSystem
 
 from catchthrow import seeds
 from catchthrow.config import Catch
@@ -102,28 +102,28 @@ class GraspSelector(LeafSystem):
         """The first plan, between re-plan ticks (on a tick `_update` makes it)."""
         s: SelectorState = context.get_abstract_state(self._state).get_value()
         if s.plan is not None or s.pending is not None:
-            return  # planned, or planning again on the re-plan ticks
+            return EventStatus.DidNothing()  # planned, or planning again on the re-plan ticks
         ticks = context.get_time() / self._cfg.replan_period_s
         if abs(ticks - round(ticks)) < 1e-6:
-            return
-        self._update(context, state)
+            return EventStatus.DidNothing()
+        return self._update(context, state)
 
     def _update(self, context, state):
         s: SelectorState = context.get_abstract_state(self._state).get_value()
         prediction = self._prediction.Eval(context)
         if prediction is None:
-            return
+            return EventStatus.DidNothing()
         t = context.get_time()
         plan = s.plan
         if isinstance(plan, NoCatch):
-            return
+            return EventStatus.DidNothing()
         approaching = None  # the provisional NoCatch's test, when made below (True then)
         if isinstance(plan, CatchPlan):
             if t >= plan.t_intercept_s - self._cfg.commit_before_intercept_s:
-                return  # committed
+                return EventStatus.DidNothing()  # committed
             shift = np.linalg.norm(prediction.position(plan.t_intercept_s) - plan.p_intercept_m)
             if shift < REPLAN_SHIFT_M:
-                return
+                return EventStatus.DidNothing()
             q_now, qd_now = plan.trajectory.position(t), plan.trajectory.velocity(t)
         else:
             if s.pending is not None:  # a provisional NoCatch (retry_after_no_catch)
@@ -132,9 +132,9 @@ class GraspSelector(LeafSystem):
                     state.get_mutable_abstract_state(self._state).set_value(
                         SelectorState(plan=s.pending, calls=s.calls)  # the ball has passed: final
                     )
-                    return
+                    return EventStatus.Succeeded()
                 if self._path_shift_m(prediction, s.pending_prediction, t) < REPLAN_SHIFT_M:
-                    return  # the same path as last time: the same answer
+                    return EventStatus.DidNothing()  # the same path as last time: the same answer
             q_now, qd_now = self._q_ready, np.zeros(7)
         rng = seeds.rng("grasp_selector", self._cfg.selector_seed, self.trial_seed.get(context), s.calls)
         # The time-optimal rescue for a first plan, and to re-plan one: a
@@ -160,10 +160,11 @@ class GraspSelector(LeafSystem):
             state.get_mutable_abstract_state(self._state).set_value(
                 SelectorState(plan=None, calls=s.calls + 1, pending=new, pending_prediction=prediction)
             )
-            return
+            return EventStatus.Succeeded()
         state.get_mutable_abstract_state(self._state).set_value(
             SelectorState(plan=new, calls=s.calls + 1)
         )
+        return EventStatus.Succeeded()
 
     def _approaching(self, prediction, t: float) -> bool:
         """Whether the predicted ball's closest approach to the shoulder is

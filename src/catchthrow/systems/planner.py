@@ -47,7 +47,7 @@ from dataclasses import replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from catchthrow import seeds
 from catchthrow.config import Scenario
@@ -135,10 +135,18 @@ class MotionPlanner(LeafSystem):
         self._throw_velocity_limit = throw_velocity_limit_radps(scenario)  # a trimmed throw's check, as the throw's
         self._fsm = self.DeclareAbstractState(AbstractValue.Make(FsmState()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(scenario.simulation.time_step_s, 0.0, self._update)
-        self.DeclareVectorOutputPort("iiwa_desired_state", BasicVector(14), self._calc_desired)
-        self.DeclareVectorOutputPort("iiwa_desired_acceleration", BasicVector(7), self._calc_desired_acceleration)
-        self.DeclareVectorOutputPort("desired_width", BasicVector(1), self._calc_width)
-        self.DeclareVectorOutputPort("reference", BasicVector(sum(REFERENCE_SIZES)), self._calc_reference)
+        # The reference is a function of the time, the FSM and the catch plan
+        # alone: its outputs are computed again only when one of them changes.
+        reference_sources = {
+            self.time_ticket(), self.abstract_state_ticket(self._fsm), self.input_port_ticket(self._catch_plan.get_index())
+        }
+        for name, size, calc in (
+            ("iiwa_desired_state", 14, self._calc_desired),
+            ("iiwa_desired_acceleration", 7, self._calc_desired_acceleration),
+            ("desired_width", 1, self._calc_width),
+            ("reference", sum(REFERENCE_SIZES), self._calc_reference),
+        ):
+            self.DeclareVectorOutputPort(name, BasicVector(size), calc, prerequisites_of_calc=reference_sources)
         # The FSM output depends on the state alone (the camera tracker reads
         # it, and feeds the planner: no algebraic loop).
         self.DeclareAbstractOutputPort(
@@ -152,8 +160,15 @@ class MotionPlanner(LeafSystem):
     def _update(self, context, state):
         fsm: FsmState = context.get_abstract_state(self._fsm).get_value()
         new = self._step(context, fsm)
-        if new is not fsm:
-            state.get_mutable_abstract_state(self._fsm).set_value(new)
+        if new is fsm:
+            # Nothing to write. DidNothing leaves the context's state as it
+            # was (Succeeded would copy it back and invalidate everything
+            # computed from it): the reference, the controllers' torque and
+            # the discrete plant's contact solve the monitor evaluated after
+            # the last step stay cached for this one.
+            return EventStatus.DidNothing()
+        state.get_mutable_abstract_state(self._fsm).set_value(new)
+        return EventStatus.Succeeded()
 
     def _step(self, context, fsm: FsmState) -> FsmState:
         t = context.get_time()
