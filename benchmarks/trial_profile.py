@@ -10,7 +10,9 @@ after one warm-up trial that loads the design and the imports. Each trial is
 run twice: once plainly, for its wall time, and once under cProfile, for the
 split. The phases are read off the profile by the functions they consist of:
 
-- build: `sim.diagram.build_diagram` and the Simulator's set-up in `run_trial`;
+- build: `sim.diagram.build_diagram` and the Simulator's set-up in `run_trial`
+  (since the diagram is built once per process and scenario and reused, about 0
+  after the warm-up trial: a worker pays it once);
 - render: the camera's point cloud, evaluated by the tracker each frame
   (the render engine and the depth-to-cloud conversion);
 - perception fit: segmenting the ball, the sphere fit and the ballistic estimate;
