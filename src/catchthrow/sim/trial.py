@@ -4,8 +4,8 @@ The diagram is built once per process and scenario and run for trial after
 trial: its context is reset to the defaults and made the trial's
 (`CatchThrowDiagram.start_trial`), which gives the records and traces a
 diagram built for the trial gives (`scripts/compare_records.py`), without
-the build and, with the camera, without a new renderer's first frames
-(about 0.2 s of a camera trial; benchmarks/profiles.md).
+the build (0.04–0.05 s) and, with the camera, about half of a new
+renderer's slower first frame (benchmarks/profiles.md).
 
 `run_trial(scenario, seed)` returns a `TrialResult` with the SPEC §5 record
 (the JSON dict of a `sim.record.TrialRecord`) and the trace (numpy arrays at
