@@ -160,6 +160,7 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
         "motion_planner",
         MotionPlanner(scenario=scenario, design=design, q_ready_rad=design.q_ready_rad, trial_seed=trial_seed),
     )
+    seeded.append(planner)
     if scenario.throw.state_delay_s > 0:
         # The joint state the throw is planned from, late (paper §7 (i)): a
         # C++ delay line sampling the (dynamic fidelity's discrete) plant at
@@ -248,5 +249,5 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
     diagram = builder.Build()
     diagram.set_name("catch_to_throw")
     return CatchThrowDiagram(
-        diagram, station, predictor, selector, planner, controller, camera, torque_command, (*seeded, planner)
+        diagram, station, predictor, selector, planner, controller, camera, torque_command, tuple(seeded)
     )

@@ -31,7 +31,7 @@ from catchthrow.aerodynamics import BallAerodynamics, position_with_aerodynamics
 from catchthrow.config import Scenario, dump_scenario, scenario_from_yaml
 from catchthrow.config.launcher import Launch, draw_launch
 from catchthrow.planning import ballistics
-from catchthrow.planning.design import load_design
+from catchthrow.planning.design import ThrowDesign, load_design
 from catchthrow.planning.fsm import FsmState
 from catchthrow.planning.throw import ThrowPlan
 from catchthrow.robot.control_plant import make_control_plant
@@ -55,28 +55,31 @@ def _control_plant_for(scenario_yaml: str):
     return plant, plant.CreateDefaultContext()
 
 
-# This process's diagrams and simulators, by scenario (its YAML), the most
-# recently used last; a few, since each holds a renderer with the camera.
-_BUILT: dict[str, tuple[CatchThrowDiagram, Simulator]] = {}
+# This process's designs, diagrams and simulators, by scenario (its YAML),
+# the most recently used last; a few, since each holds a renderer with the camera.
+_BUILT: dict[str, tuple[ThrowDesign, CatchThrowDiagram, Simulator]] = {}
 _BUILT_MAX = 2
 
 
-def _simulator_for(scenario: Scenario, seed: int, meshcat) -> tuple[CatchThrowDiagram, Simulator]:
-    """The diagram and simulator for trial `seed`: this process's for the
-    scenario, its context reset to the defaults (time 0) and set to the
-    seed; built first if there is none. With `meshcat`, built for the trial."""
+def _simulator_for(scenario: Scenario, seed: int, meshcat) -> tuple[ThrowDesign, CatchThrowDiagram, Simulator]:
+    """The design, diagram and simulator for trial `seed`: this process's
+    for the scenario, its context reset to the defaults (time 0) and set to
+    the seed; loaded and built first if there is none. With `meshcat`,
+    built for the trial."""
     if meshcat is not None:
-        handles = build_diagram(scenario, load_design(scenario), seed, meshcat=meshcat)
-        return handles, Simulator(handles.diagram)
+        design = load_design(scenario)
+        handles = build_diagram(scenario, design, seed, meshcat=meshcat)
+        return design, handles, Simulator(handles.diagram)
     key = dump_scenario(scenario)
     built = _BUILT.pop(key, None)
     if built is None:
-        handles = build_diagram(scenario, load_design(scenario), seed)
-        built = (handles, Simulator(handles.diagram))
+        design = load_design(scenario)
+        handles = build_diagram(scenario, design, seed)
+        built = (design, handles, Simulator(handles.diagram))
     _BUILT[key] = built
     while len(_BUILT) > _BUILT_MAX:
         _BUILT.pop(next(iter(_BUILT)))
-    handles, simulator = built
+    _, handles, simulator = built
     root = simulator.get_mutable_context()
     handles.diagram.SetDefaultContext(root)
     root.SetTime(0.0)
@@ -90,9 +93,8 @@ def run_trial(scenario: Scenario, seed: int, *, meshcat=None, launch: Launch | N
     launch instead of the seed's draw from the scenario's launcher (a
     coverage cell); the seed still drives every other random number."""
     wall_start = time.perf_counter()
-    design = load_design(scenario)
     launch = draw_launch(scenario, seed) if launch is None else launch
-    handles, simulator = _simulator_for(scenario, seed, meshcat)
+    design, handles, simulator = _simulator_for(scenario, seed, meshcat)
     station = handles.station
     plant = station.plant
 

@@ -162,10 +162,9 @@ class MotionPlanner(LeafSystem):
         new = self._step(context, fsm)
         if new is fsm:
             # Nothing to write. DidNothing leaves the context's state as it
-            # was (Succeeded would copy it back and invalidate everything
-            # computed from it): the reference, the controllers' torque and
-            # the discrete plant's contact solve the monitor evaluated after
-            # the last step stay cached for this one.
+            # was; Succeeded would copy it back and invalidate everything
+            # computed from the FSM (the reference, and what reads it),
+            # which is then computed again (benchmarks/profiles.md).
             return EventStatus.DidNothing()
         state.get_mutable_abstract_state(self._fsm).set_value(new)
         return EventStatus.Succeeded()
@@ -332,35 +331,33 @@ class MotionPlanner(LeafSystem):
         plan = fsm.catch_plan if fsm.catch_plan is not None else self._catch_plan.Eval(context)
         return plan.trajectory if isinstance(plan, CatchPlan) else None
 
-    def _desired(self, context) -> tuple[np.ndarray, np.ndarray]:
-        """(q, q̇) of the reference now: the ready posture before a plan, the end of the trajectory after it."""
+    def _reference(self, context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, q̇, q̈) of the reference now, from one trajectory lookup: the
+        ready posture before a plan, at rest at the trajectory's end after it."""
         traj, t = self._reference_trajectory(context), context.get_time()
         if traj is None:
-            return self._q_ready, np.zeros(7)
+            return self._q_ready, np.zeros(7), np.zeros(7)
         if t >= traj.end_time_s:
-            return traj.position(traj.end_time_s), np.zeros(7)
-        return traj.state(t)
-
-    def _desired_acceleration(self, context) -> np.ndarray:
-        traj, t = self._reference_trajectory(context), context.get_time()
-        at_rest = traj is None or t >= traj.end_time_s
-        return np.zeros(7) if at_rest else traj.acceleration(t)
+            return traj.position(traj.end_time_s), np.zeros(7), np.zeros(7)
+        q, qd = traj.state(t)
+        return q, qd, traj.acceleration(t)
 
     def _width(self, context) -> float:
         return self.width_at(context.get_abstract_state(self._fsm).get_value(), context.get_time())
 
     def _calc_desired(self, context, output):
-        output.SetFromVector(np.concatenate(self._desired(context)))
+        q, qd, _ = self._reference(context)
+        output.SetFromVector(np.concatenate([q, qd]))
 
     def _calc_desired_acceleration(self, context, output):
-        output.SetFromVector(self._desired_acceleration(context))
+        output.SetFromVector(self._reference(context)[2])
 
     def _calc_width(self, context, output):
         output.SetFromVector([self._width(context)])
 
     def _calc_reference(self, context, output):
-        q, qd = self._desired(context)
-        output.SetFromVector(np.concatenate([q, qd, self._desired_acceleration(context), [self._width(context)]]))
+        q, qd, qdd = self._reference(context)
+        output.SetFromVector(np.concatenate([q, qd, qdd, [self._width(context)]]))
 
     def width_at(self, fsm: FsmState, t: float) -> float:
         """Open (kinematic) or pre-closed then closing at the finger speed
