@@ -2,7 +2,9 @@ import os
 import tempfile
 
 # Keep the per-scenario throw-design cache inside the test session, so a
-# fresh clone computes it for real and tests never see a stale file.
+# design the package does not ship is computed for real and tests never see a
+# stale file. (The shipped scenarios' designs come with the package:
+# tests/test_shipped_designs.py checks them against this code.)
 os.environ.setdefault("CATCHTHROW_CACHE", tempfile.mkdtemp(prefix="catchthrow-cache-"))
 
 
@@ -38,7 +40,7 @@ def scenario():
 
 @pytest.fixture(scope="session")
 def design(scenario):
-    """The default scenario's throw design, computed (or cached) once per session."""
+    """The default scenario's throw design (shipped with the package: read, not computed)."""
     from catchthrow.planning.design import load_design
 
     return load_design(scenario)

@@ -1,6 +1,6 @@
 """The package's layers, read from its own imports: no module imports a higher layer.
 
-The order (README, Architecture): physics < aerodynamics, files, seeds < config < robot < planning <
+The order (README, Architecture): physics < aerodynamics, files, seeds < config < designs < robot < planning <
 perception < oracle < systems < sim < runner < reporting < cli. Pure layers (physics,
 config's schema, planning, perception) hold no Drake systems.
 """
@@ -14,7 +14,7 @@ import catchthrow
 
 PACKAGE_DIR = Path(catchthrow.__file__).parent
 LAYERS = (
-    "physics", "aerodynamics", "files", "seeds", "config", "robot", "planning", "perception", "oracle", "systems", "sim", "runner",
+    "physics", "aerodynamics", "files", "seeds", "config", "designs", "robot", "planning", "perception", "oracle", "systems", "sim", "runner",
     "reporting", "cli",
 )
 # Pure math: may use numpy/scipy, not Drake's systems framework or plant.

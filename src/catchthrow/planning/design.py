@@ -4,7 +4,9 @@ release library; computed once per scenario and cached.
 
 Pure math (no Drake systems); the cache is a JSON file keyed by a hash of
 every scenario value the design depends on (`design_input_values`: all but
-`NOT_DESIGN_INPUTS`) and of the code that computes it.
+`NOT_DESIGN_INPUTS`) and of the code that computes it. The shipped
+scenarios' designs come with the package (`catchthrow.designs`, the same
+files under the same keys) and are read before the cache.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from catchthrow import seeds
+from catchthrow import designs, seeds
 from catchthrow.config import Scenario, dump_scenario
 from catchthrow.config.launcher import draw_launch, nominal_launch
 from catchthrow.files import atomic_write, exclusive_lock
@@ -290,17 +292,36 @@ def compute_library(scenario: Scenario, design: ThrowDesign) -> ReleaseLibrary |
     if library is None:
         return None
     first = dc.replace(design, library=library)
-    again = _design_catch_states(scenario, q_ready, launches, _rated_throw_ratio(scenario, first))
+    # Ranked by the library whatever the scenario's planner (which is not in
+    # the cache key): both Level 3 planners rank by the same library ratio.
+    again = _design_catch_states(scenario, q_ready, launches, _rated_throw_ratio(scenario, first, "uct_library"))
     more = build(again)
     return library if more is None else ReleaseLibrary(library.entries + more.entries, library.tail_s)
 
 
+# The designs shipped with the package, read before the cache; None: not
+# read (scripts/ship_designs.py computes them).
+SHIPPED_DESIGNS_DIR: Path | None = designs.SHIPPED_DESIGNS_DIR
+
+
+def shipped_design_path(name: str) -> Path | None:
+    """The shipped file of this cache name, if the package has it."""
+    if SHIPPED_DESIGNS_DIR is None:
+        return None
+    path = SHIPPED_DESIGNS_DIR / name
+    return path if path.is_file() else None
+
+
 def _cached(path: Path, scenario: Scenario, use_cache: bool, compute, encode, decode):
-    """`decode` of the cached JSON at `path`, else `compute()` written there
-    (with the scenario it was computed for; atomically, so concurrent workers
-    never see half a file). Processes that want the same missing design at
-    once (parallel tests, experiments side by side) wait for the first to
-    compute it, then read it: none computes it twice."""
+    """`decode` of the shipped JSON of this name, or of the cached one at
+    `path`, else `compute()` written there (with the scenario it was
+    computed for; atomically, so concurrent workers never see half a file).
+    Processes that want the same missing design at once (parallel tests,
+    experiments side by side) wait for the first to compute it, then read
+    it: none computes it twice."""
+    shipped = shipped_design_path(path.name) if use_cache else None
+    if shipped is not None:
+        return decode(json.loads(shipped.read_text()))
     if use_cache and path.is_file():
         return decode(json.loads(path.read_text()))
     if not use_cache:

@@ -1,0 +1,132 @@
+"""Write, or check, the throw designs shipped with the package
+(src/catchthrow/designs/: see its docstring for what is shipped and why).
+
+Usage:
+    python scripts/ship_designs.py            # write what is missing for this code, remove stale files
+    python scripts/ship_designs.py --check    # compute every shipped design afresh and compare
+
+Writing takes the designs from the design cache (CATCHTHROW_CACHE or
+~/.cache/catchthrow) when this code computed them there, and computes the
+rest (minutes each: run it after an edit to a design module). With --fresh
+it computes all of them in an empty cache.
+
+--check computes every shipped design in an empty cache, never reading the
+shipped files, and prints for each the largest difference from the shipped
+one; exit code 1 when a shipped file is missing or stale, or a difference is
+above --tolerance (default 1e-6: the same code on another machine differs
+at about 1e-9, its BLAS kernels and core count).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+from catchthrow import designs as shipped
+from catchthrow.planning import design as design_mod
+
+
+def _files(item: shipped.ShippedDesign) -> list[str]:
+    key = design_mod.design_key(item.scenario)
+    names = [f"throw_design_{key}.json"]
+    if item.with_library:
+        names.append(f"release_library_{key}.json")
+    return names
+
+
+def _compute(item: shipped.ShippedDesign) -> None:
+    """The design (and library) into the cache, never reading the shipped files."""
+    fixed = design_mod._load_fixed_design(item.scenario)
+    if item.with_library:
+        design_mod.load_library(item.scenario, fixed)
+
+
+def _numbers(value, path=""):
+    """(path, float) of every number in a decoded JSON value."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return
+    if isinstance(value, int | float):
+        yield path, float(value)
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            yield from _numbers(v, f"{path}.{k}")
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            yield from _numbers(v, f"{path}[{i}]")
+
+
+def _difference(a: dict, b: dict) -> tuple[float, str]:
+    """(largest |a − b| over the numbers, where), inf where the structure differs."""
+    a, b = {k: v for k, v in a.items() if k != "scenario"}, {k: v for k, v in b.items() if k != "scenario"}
+    na, nb = list(_numbers(a)), list(_numbers(b))
+    if [p for p, _ in na] != [p for p, _ in nb]:
+        return float("inf"), "structure (entries or fields)"
+    worst, where = 0.0, ""
+    for (p, x), (_, y) in zip(na, nb, strict=True):
+        if abs(x - y) > worst:
+            worst, where = abs(x - y), p
+    return worst, where
+
+
+def write(fresh: bool) -> int:
+    design_mod.SHIPPED_DESIGNS_DIR = None
+    if fresh:
+        os.environ["CATCHTHROW_CACHE"] = tempfile.mkdtemp(prefix="catchthrow-ship-")
+    wanted = set()
+    for item in shipped.shipped_designs():
+        names = _files(item)
+        wanted.update(names)
+        if all((shipped.SHIPPED_DESIGNS_DIR / n).is_file() for n in names):
+            print(f"{item.label}: shipped, current")
+            continue
+        t0 = time.perf_counter()
+        _compute(item)
+        for n in names:
+            shutil.copyfile(design_mod.cache_dir() / n, shipped.SHIPPED_DESIGNS_DIR / n)
+        print(f"{item.label}: written ({time.perf_counter() - t0:.0f} s): {', '.join(names)}")
+    for path in sorted(shipped.SHIPPED_DESIGNS_DIR.glob("*.json")):
+        if path.name not in wanted:
+            path.unlink()
+            print(f"removed stale {path.name}")
+    return 0
+
+
+def check(tolerance: float) -> int:
+    design_mod.SHIPPED_DESIGNS_DIR = None
+    os.environ["CATCHTHROW_CACHE"] = tempfile.mkdtemp(prefix="catchthrow-check-")
+    failed = False
+    for item in shipped.shipped_designs():
+        missing = [n for n in _files(item) if not (shipped.SHIPPED_DESIGNS_DIR / n).is_file()]
+        if missing:
+            print(f"{item.label}: MISSING or stale for this code: {', '.join(missing)} (run scripts/ship_designs.py)")
+            failed = True
+            continue
+        t0 = time.perf_counter()
+        _compute(item)
+        for n in _files(item):
+            ours = json.loads((shipped.SHIPPED_DESIGNS_DIR / n).read_text())
+            fresh = json.loads((design_mod.cache_dir() / n).read_text())
+            worst, where = _difference(ours, fresh)
+            ok = worst <= tolerance
+            failed |= not ok
+            print(f"{item.label}: {n}: largest difference {worst:.3g} ({where or 'none'}) "
+                  f"{'ok' if ok else 'ABOVE ' + format(tolerance, 'g')} [{time.perf_counter() - t0:.0f} s]")
+    return 1 if failed else 0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--check", action="store_true")
+    ap.add_argument("--fresh", action="store_true", help="write: compute everything in an empty cache")
+    ap.add_argument("--tolerance", type=float, default=1e-6)
+    args = ap.parse_args()
+    return check(args.tolerance) if args.check else write(args.fresh)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

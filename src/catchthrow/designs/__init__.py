@@ -1,0 +1,40 @@
+"""The throw designs shipped with the package: for every named scenario its
+`uct` design (cubic) and its release library (none where no release
+state reaches the target: `paper_floor`); for `default` also the quintic design. The JSON files
+here are the design cache's own files (`planning/design.py`), named by the
+same key (the design's inputs and code), written by
+`scripts/ship_designs.py` from this commit's code.
+
+`planning.design` reads a file here before the cache: a shipped scenario's
+trials then use the same design on every machine. (A design computed on
+another machine can differ at about 1e-9 rad: its optimiser's numbers
+depend on the BLAS kernels and the core count.) A file whose key no longer
+matches the code is never read, and `tests/test_shipped_designs.py` fails
+until the designs are written again.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+from pathlib import Path
+
+from catchthrow.config import Scenario, load_scenario, shipped_scenario_names
+
+SHIPPED_DESIGNS_DIR = Path(__file__).resolve().parent
+
+
+@dc.dataclass(frozen=True)
+class ShippedDesign:
+    label: str  # "default", "default quintic", ...
+    scenario: Scenario
+    with_library: bool  # the release library too (uct_library / uct_online)
+
+
+def shipped_designs() -> list[ShippedDesign]:
+    """What is shipped, in the order it is written."""
+    out = []
+    for name in shipped_scenario_names():
+        out.append(ShippedDesign(name, load_scenario(scenario_name=name), with_library=True))
+    quintic = load_scenario(scenario_name="default", scenario_text="throw: {order: quintic}")
+    out.append(ShippedDesign("default quintic", quintic, with_library=False))
+    return out
