@@ -245,7 +245,6 @@ def test_experiment_refuses_an_unreachable_target_before_writing(tmp_path):
     assert not out.exists()
 
 
-@pytest.mark.slow
 def test_uct_online_trial_lands_on_the_target(scenario):
     """A whole kinematic trial with the online release (the shipped library;
     tests/test_shipped_designs.py builds one)."""

@@ -48,7 +48,6 @@ def test_every_shipped_non_default_scenario_has_an_end_to_end_case():
     assert set(shipped_scenario_names()) == {"default", "pass_through", *KNOWN}
 
 
-@pytest.mark.slow
 def test_pass_through_throws_behind_the_robot_reusing_the_catch_momentum():
     """`pass_through`: the target behind the base on the ball's line; the
     catch motion carries into the throw (γ > 0; on `default` it is ≈ −0.3)."""
