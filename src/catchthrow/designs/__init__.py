@@ -1,8 +1,8 @@
 """The throw designs shipped with the package: for every named scenario its
-`uct` design (cubic) and its release library (none where no release
-state reaches the target: `paper_floor`); for `default` also the quintic design. The JSON files
-here are the design cache's own files (`planning/design.py`), named by the
-same key (the design's inputs and code), written by
+`uct` design (cubic) and its release library (none where no release state
+reaches the target: `paper_floor`); for `default` also the quintic design.
+The JSON files here are the design cache's own files (`planning/design.py`),
+named by the same key (the design's inputs and code), written by
 `scripts/ship_designs.py` from this commit's code.
 
 `planning.design` reads a file here before the cache: a shipped scenario's
