@@ -32,11 +32,8 @@ from catchthrow.planning import design as design_mod
 
 
 def _files(item: shipped.ShippedDesign) -> list[str]:
-    key = design_mod.design_key(item.scenario)
-    names = [f"throw_design_{key}.json"]
-    if item.with_library:
-        names.append(f"release_library_{key}.json")
-    return names
+    design_name, library_name = design_mod.cache_file_names(item.scenario)
+    return [design_name, library_name] if item.with_library else [design_name]
 
 
 def _compute(item: shipped.ShippedDesign) -> None:

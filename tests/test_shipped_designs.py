@@ -21,8 +21,8 @@ SHIPPED_TOLERANCE = 1e-6  # rad, rad/s, s: the same code on other BLAS kernels o
 
 
 def _names(item) -> list[str]:
-    key = design_mod.design_key(item.scenario)
-    return [f"throw_design_{key}.json"] + ([f"release_library_{key}.json"] if item.with_library else [])
+    design_name, library_name = design_mod.cache_file_names(item.scenario)
+    return [design_name, library_name] if item.with_library else [design_name]
 
 
 def test_every_shipped_scenario_has_its_design_for_this_code_and_nothing_stale_is_shipped():

@@ -156,6 +156,13 @@ def design_key(scenario: Scenario) -> str:
     return hashlib.sha256(_design_inputs(scenario).encode()).hexdigest()[:16]
 
 
+def cache_file_names(scenario: Scenario) -> tuple[str, str]:
+    """The names of this scenario's files, in the cache and among the shipped
+    designs: (the fixed design, the release library)."""
+    key = design_key(scenario)
+    return f"throw_design_{key}.json", f"release_library_{key}.json"
+
+
 def cache_dir() -> Path:
     root = os.environ.get("CATCHTHROW_CACHE") or os.path.join(
         os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "catchthrow"
@@ -338,7 +345,7 @@ def load_library(scenario: Scenario, design: ThrowDesign, *, use_cache: bool = T
     """The release library for this scenario, from the cache when it is there
     (keyed like the design: every input the design reads, and the code)."""
     return _cached(
-        cache_dir() / f"release_library_{design_key(scenario)}.json",
+        cache_dir() / cache_file_names(scenario)[1],
         scenario,
         use_cache,
         lambda: compute_library(scenario, design),
@@ -358,7 +365,7 @@ def load_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
 
 def _load_fixed_design(scenario: Scenario, *, use_cache: bool = True) -> ThrowDesign:
     return _cached(
-        cache_dir() / f"throw_design_{design_key(scenario)}.json",
+        cache_dir() / cache_file_names(scenario)[0],
         scenario,
         use_cache,
         lambda: compute_design(scenario),
