@@ -120,6 +120,13 @@ def crashing_trial(scenario, seed: int) -> FakeResult:
     return fake_trial(scenario, seed)
 
 
+def render_threads_trial(scenario, seed: int) -> FakeResult:
+    """A fake trial whose failure message is the worker's rasteriser thread setting."""
+    result = fake_trial(scenario, seed)
+    result.record["failure"] = {"reason": "perception_latency", "message": os.environ.get("LP_NUM_THREADS")}
+    return result
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory, scenario):
     """An uninterrupted run of N seeds with two workers."""
@@ -596,3 +603,25 @@ def test_ctrl_c_of_the_cli_says_one_line_and_no_traceback(tmp_path):
     assert [line for line in text.splitlines() if line.startswith("interrupted:")], text[-2000:]
     assert survivors == []
     assert (tmp_path / "run" / "trials.jsonl").read_bytes().endswith(b"\n")
+
+
+@pytest.mark.parametrize(("cores", "workers", "threads"), [(2, 2, 1), (2, 1, 2), (8, 2, 4), (2, 4, 1), (None, 2, 1)])
+def test_the_renderers_threads_share_out_the_cores(monkeypatch, cores, workers, threads):
+    monkeypatch.setattr(os, "cpu_count", lambda: cores)
+    assert experiment.render_threads(workers) == threads
+
+
+def test_pooled_workers_render_with_their_share_of_the_cores_unless_the_user_says(scenario, tmp_path, monkeypatch):
+    monkeypatch.delenv("LP_NUM_THREADS", raising=False)
+    run_experiment(
+        scenario, trials=4, base_seed=BASE, workers=2, out_dir=tmp_path / "ours", trial_fn=render_threads_trial,
+        progress=False,
+    )
+    seen = {r["failure"]["message"] for r in read_records(tmp_path / "ours" / "trials.jsonl")}
+    assert seen == {str(experiment.render_threads(2))}
+    monkeypatch.setenv("LP_NUM_THREADS", "3")
+    run_experiment(
+        scenario, trials=4, base_seed=BASE, workers=2, out_dir=tmp_path / "users", trial_fn=render_threads_trial,
+        progress=False,
+    )
+    assert {r["failure"]["message"] for r in read_records(tmp_path / "users" / "trials.jsonl")} == {"3"}

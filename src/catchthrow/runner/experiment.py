@@ -126,7 +126,26 @@ class ExperimentInterrupted(KeyboardInterrupt):
 _WORKER: dict = {}
 
 
-def _init_worker(scenario_yaml: str, trial_fn: Callable | None, out_dir: str | None) -> None:
+# Mesa's software rasteriser (llvmpipe, the camera's renderer where there is
+# no GPU) runs a thread per core in every process that renders.
+RENDER_THREADS_ENV = "LP_NUM_THREADS"
+
+
+def render_threads(n_workers: int) -> int:
+    """The rasteriser threads for each of `n_workers` rendering workers: the
+    cores shared out, at least one. With a thread per core in every worker,
+    the renders of one worker preempt the others' planners: in 80 camera
+    trials on 2 workers (2 cores), 3 transitions took 2.9–4.5 ms (about an
+    OS time slice), against at most 0.66 ms with one thread each; the images
+    are the same (benchmarks/profiles.md, "Eleventh session")."""
+    return max(1, (os.cpu_count() or 1) // max(1, n_workers))
+
+
+def _init_worker(
+    scenario_yaml: str, trial_fn: Callable | None, out_dir: str | None, rasteriser_threads: int | None = None
+) -> None:
+    if rasteriser_threads is not None:  # before this process renders; the user's setting wins
+        os.environ.setdefault(RENDER_THREADS_ENV, str(rasteriser_threads))
     _WORKER.clear()
     _WORKER.update(
         scenario=scenario_from_yaml(scenario_yaml),
@@ -410,7 +429,8 @@ def run_experiment(
                     elif n_workers == 0:
                         _run_inline(todo, init_args, on_done)
                     else:
-                        run_pooled(todo, n_workers, _run_seed, _init_worker, init_args, on_done, on_error)
+                        pool_args = init_args + (render_threads(min(n_workers, len(todo))),)
+                        run_pooled(todo, n_workers, _run_seed, _init_worker, pool_args, on_done, on_error)
             except KeyboardInterrupt:
                 interrupted = True
             finally:

@@ -57,6 +57,19 @@ class CatchThrowDiagram:
     # The systems that draw from the trial's seed (each has a `trial_seed` parameter).
     seeded: tuple = ()
 
+    def reset_to_defaults(self, root_context) -> None:
+        """Every system's state and parameters in `root_context` back to its
+        defaults, except the scene graph's. Its one parameter is the geometry
+        state, which the trials never change (poses are recomputed from the
+        plant at each query); resetting it copies the model's, and with the
+        camera that clones the renderer, whose first frame is then slower.
+        The same as `diagram.SetDefaultContext` for everything a trial reads
+        (`tests/test_diagram_reuse.py`)."""
+        scene_graph = self.station.scene_graph
+        for system in self.diagram.GetSystems():
+            if system is not scene_graph:
+                system.SetDefaultContext(system.GetMyMutableContextFromRoot(root_context))
+
     def start_trial(self, root_context, seed: int) -> None:
         """Make `root_context` (at the diagram's defaults) trial `seed`'s:
         the seed of every seeded system. The diagram is built once and run

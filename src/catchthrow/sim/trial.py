@@ -81,7 +81,7 @@ def _simulator_for(scenario: Scenario, seed: int, meshcat) -> tuple[ThrowDesign,
         _BUILT.pop(next(iter(_BUILT)))
     _, handles, simulator = built
     root = simulator.get_mutable_context()
-    handles.diagram.SetDefaultContext(root)
+    handles.reset_to_defaults(root)
     root.SetTime(0.0)
     handles.start_trial(root, seed)
     return built

@@ -106,6 +106,25 @@ def close_lead_s(scenario: Scenario) -> float:
 REFERENCE_SIZES = (14, 7, 1)
 
 
+# How many throws the planner plans before its first catch (see `_warm_up_transition`).
+WARM_UP_THROWS = 16
+
+
+def _warm_up_transition(scenario: Scenario, design: ThrowDesign) -> None:
+    """Plan WARM_UP_THROWS throws from the design's catch states, and drop
+    them, before the first catch: a process's first transition runs code
+    the interpreter has not yet specialised (Python 3.11) on tables not yet
+    in the caches, as a controller's first call would. Measured (seed 300,
+    ground truth, a new process each time, 6 each): the first trial's
+    transition 0.27–0.43 ms (median 0.35) without, 0.25–0.30 ms with.
+    `plan_throw` is a function of its arguments (its caches are exact), so
+    the trials' throws are the same."""
+    states = design.catch_states or [(design.q_ready_rad, np.zeros(7))]
+    for k in range(WARM_UP_THROWS):
+        q_c, qd_c = states[k % len(states)]
+        plan_throw(scenario, design, 0.0, np.asarray(q_c, float), np.asarray(qd_c, float), np.zeros(7))
+
+
 class MotionPlanner(LeafSystem):
     def __init__(self, *, scenario: Scenario, design: ThrowDesign, q_ready_rad, trial_seed: int):
         super().__init__()
@@ -126,6 +145,7 @@ class MotionPlanner(LeafSystem):
         self._dynamic = scenario.simulation.fidelity == "dynamic"
         if design.library is not None:
             online_release.warm_up(design.library, scenario.throw.order)
+        _warm_up_transition(scenario, design)
         self._close_lead_s = close_lead_s(scenario)
         self._wsg_state = self.DeclareVectorInputPort("wsg_state", BasicVector(4))
         # Dynamic fidelity: where the finger pads sense the held ball (systems/tactile_sensor.py).
