@@ -4,6 +4,7 @@
 Usage:
     python scripts/ship_designs.py            # write what is missing for this code, remove stale files
     python scripts/ship_designs.py --check    # compute every shipped design afresh and compare
+    python scripts/ship_designs.py --same_as HEAD   # the shipped files against a git revision's
 
 Writing takes the designs from the design cache (CATCHTHROW_CACHE or
 ~/.cache/catchthrow) when this code computed them there, and computes the
@@ -23,9 +24,11 @@ import argparse
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 from catchthrow import designs as shipped
 from catchthrow.planning import design as design_mod
@@ -116,12 +119,51 @@ def check(tolerance: float) -> int:
     return 1 if failed else 0
 
 
+def same_as(rev: str) -> int:
+    """Are the shipped files the ones shipped at git revision `rev`, file by
+    file (a throw design or a release library, for the same scenario text),
+    apart from their names (the keys, which change with the code)? For a
+    change to a design module meant to keep the designs."""
+    folder = shipped.SHIPPED_DESIGNS_DIR.relative_to(Path(__file__).resolve().parents[1])
+
+    def git(*args) -> str:
+        return subprocess.run(["git", *args], check=True, capture_output=True, text=True).stdout
+
+    def kind(name: str) -> str:
+        return name.rsplit("_", 1)[0]
+
+    before = {}
+    for name in git("ls-tree", "--name-only", f"{rev}:{folder}").split():
+        if name.endswith(".json"):
+            value = json.loads(git("show", f"{rev}:{folder}/{name}"))
+            before[kind(name), value["scenario"]] = (name, value)
+    now = {}
+    for path in sorted(shipped.SHIPPED_DESIGNS_DIR.glob("*.json")):
+        value = json.loads(path.read_text())
+        now[kind(path.name), value["scenario"]] = (path.name, value)
+    differ = 0
+    for key in sorted(set(before) | set(now)):
+        if key not in before or key not in now:
+            differ += 1
+            print(f"{(now.get(key) or before[key])[0]}: only {'now' if key in now else f'at {rev}'}")
+            continue
+        (old_name, old), (new_name, new) = before[key], now[key]
+        same = old == new
+        differ += not same
+        print(f"{new_name} ({old_name} at {rev}): {'identical' if same else 'DIFFERS'}")
+    print(f"{len(now) - differ} of {len(set(before) | set(now))} shipped files identical to {rev}'s")
+    return 1 if differ else 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true")
     ap.add_argument("--fresh", action="store_true", help="write: compute everything in an empty cache")
     ap.add_argument("--tolerance", type=float, default=1e-6)
+    ap.add_argument("--same_as", metavar="REV", help="compare the shipped files with git revision REV's")
     args = ap.parse_args()
+    if args.same_as:
+        return same_as(args.same_as)
     return check(args.tolerance) if args.check else write(args.fresh)
 
 

@@ -77,10 +77,41 @@ def release_state(q_r, qd_r, base_m, target_m) -> ReleaseState:
     )
 
 
-def _landing_residual(q, qd, base_m, target_m):
-    """Horizontal landing miss (2,), smooth where the ball reaches the plane."""
-    p_r = kinematics.point_position(q) + base_m
-    v0 = kinematics.point_velocity(q, qd)
+class _BallPointKinematics:
+    """The ball point's position and translational Jacobian at q, from one
+    forward pass per q: the numbers of `kinematics.point_position(q)` and of
+    `kinematics.point_velocity(q, q̇)` = J_v q̇, bit for bit. SLSQP's finite
+    differences of the landing and height constraints perturb q̇ and s as
+    often as q, and both constraints ask for the same q's: of the 48 forward
+    passes of one Jacobian of both, 8 differ."""
+
+    SIZE = 32
+
+    def __init__(self):
+        self._at: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+    def __call__(self, q) -> tuple[np.ndarray, np.ndarray]:
+        q = np.asarray(q, float)
+        key = q.tobytes()
+        found = self._at.get(key)
+        if found is None:
+            if len(self._at) >= self.SIZE:
+                self._at.clear()
+            _, p, J = kinematics.gripper_pose_point_and_jacobian(q)
+            found = self._at[key] = (p, J[3:])
+        return found
+
+
+def _landing_residual(q, qd, base_m, target_m, point=None):
+    """Horizontal landing miss (2,), smooth where the ball reaches the plane.
+    `point`: a `_BallPointKinematics` to take the ball point's kinematics from."""
+    if point is None:
+        p_r = kinematics.point_position(q) + base_m
+        v0 = kinematics.point_velocity(q, qd)
+    else:
+        p, J_v = point(q)
+        p_r = p + base_m
+        v0 = J_v @ np.asarray(qd, dtype=float)
     g = -ballistics.GRAVITY_MPS2[2]
     dz = p_r[2] - target_m[2]
     disc = max(v0[2] ** 2 + 2 * g * dz, 1e-9)
@@ -141,12 +172,14 @@ def min_speed_release(
         g[14] = 1.0
         return g
 
+    point = _BallPointKinematics()
+
     def eq(x):
-        return _landing_residual(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, base_m, target_m)
+        return _landing_residual(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, base_m, target_m, point)
 
     def ineq(x):
         u, s = x[7:14], x[14]
-        height = kinematics.point_position(x[:7])[2] + base_m[2] - target_m[2]
+        height = point(x[:7])[0][2] + base_m[2] - target_m[2]
         return np.concatenate([s - u, s + u, [height - min_release_height_m]])
 
     for _ in range(starts):
@@ -331,13 +364,14 @@ class ReleaseProblem:
         lim_q = POSITION_LIMIT_RAD - POSITION_MARGIN_RAD
         f = speed_fraction_max
         self.bounds = [(-x, x) for x in lim_q] + [(-f, f)] * 7 + [(0.0, 3.0)]
+        self._point = _BallPointKinematics()
 
     def height(self, x):
-        p = kinematics.point_position(x[:7])
+        p = self._point(x[:7])[0]
         return np.array([p[2] + self.base_m[2] - self.target_m[2] - self.min_release_height_m])
 
     def landing(self, x):
-        return _landing_residual(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, self.base_m, self.target_m)
+        return _landing_residual(x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, self.base_m, self.target_m, self._point)
 
     def solve(self, states, x0, *, maxiter: int = 200, ftol: float = 1e-9):
         """The solution x, or None when SLSQP ends infeasible."""

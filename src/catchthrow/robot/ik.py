@@ -39,7 +39,34 @@ def _orthonormal_complement(y: np.ndarray) -> np.ndarray:
     return np.stack([e1, e2])
 
 
-def solve_catch_ik(
+# Solves already made, by their exact inputs (`solve_catch_ik`), the most recent last.
+_SOLVED: dict[tuple, IkResult] = {}
+SOLVED_SIZE = 4096
+
+
+def solve_catch_ik(p_target_base_m, approach_axis, q_seed_rad, q_posture_rad, **options) -> IkResult:
+    """`_solve_catch_ik` (below), answered from the solves already made when
+    its inputs are the same bit for bit. It is a function of its inputs, so
+    the answer is the one it would compute. The throw design asks for the
+    same solves twice: its two passes plan the same launches' catches, and
+    differ only in how they rank them."""
+    key = (
+        np.asarray(p_target_base_m, float).tobytes(),
+        np.asarray(approach_axis, float).tobytes(),
+        np.asarray(q_seed_rad, float).tobytes(),
+        np.asarray(q_posture_rad, float).tobytes(),
+        tuple(sorted(options.items())),
+    )
+    found = _SOLVED.pop(key, None)
+    if found is None:
+        found = _solve_catch_ik(p_target_base_m, approach_axis, q_seed_rad, q_posture_rad, **options)
+        if len(_SOLVED) >= SOLVED_SIZE:
+            _SOLVED.pop(next(iter(_SOLVED)))
+    _SOLVED[key] = found
+    return IkResult(found.q_rad.copy(), found.position_error_m, found.axis_error_rad, found.converged)
+
+
+def _solve_catch_ik(
     p_target_base_m: np.ndarray,
     approach_axis: np.ndarray,
     q_seed_rad: np.ndarray,
