@@ -44,3 +44,11 @@ def design(scenario):
     from catchthrow.planning.design import load_design
 
     return load_design(scenario)
+
+
+def pytest_collection_modifyitems(config, items):
+    """The long cases (marked `slow` or `browser`) first, in their order, then
+    the rest in theirs: pytest-xdist hands the cases to the workers in this
+    order, and a long case handed out last keeps one core busy while the
+    other has nothing left to do."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None and item.get_closest_marker("browser") is None)
