@@ -14,6 +14,7 @@ from catchthrow.planning import ballistics
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.systems.ball_tracker import OUTLIER_DISTANCE_M, USABLE_HORIZON_S, CameraBallTracker
 from catchthrow.systems.camera import add_camera
+from catchthrow.systems.camera_scene import add_camera_scene
 from catchthrow.systems.station import add_station
 
 
@@ -44,6 +45,32 @@ def test_rendered_frame_ball_centre_matches_the_truth(rendered_scene, scenario, 
     assert np.linalg.norm(centre - p_true) < 0.0005  # measured < 0.1 mm: fails without the half-pixel fix
     # The raw centroid of the visible cap is off by ≈ 2r/3 towards the camera: the fit is needed.
     assert np.linalg.norm(pts.mean(axis=1) - p_true) > 0.015
+
+
+def test_the_camera_scene_renders_the_images_of_the_stations_scene_graph(rendered_scene, scenario):
+    """The trial diagram's camera renders its own scene graph (systems/camera_scene.py):
+    the same colour and depth images, pixel for pixel, as a camera on the station's."""
+    diagram, station, camera = rendered_scene
+    builder = DiagramBuilder()
+    own_station = add_station(builder, scenario)
+    own_camera = add_camera(builder, add_camera_scene(builder, own_station), scenario.perception)
+    own_diagram = builder.Build()
+    rng = np.random.default_rng(7)
+    for p_ball in ([3.4, 0.1, 1.15], [1.2, 0.3, 1.0], [0.62, 0.35, 0.95]):
+        q = np.array([0.4, 0.3, 0.0, -1.2, 0.0, 0.9, 0.0]) + rng.normal(scale=0.2, size=7)
+        images = []
+        for d, st, cam in ((diagram, station, camera), (own_diagram, own_station, own_camera)):
+            ctx = d.CreateDefaultContext()
+            plant_ctx = st.plant.GetMyMutableContextFromRoot(ctx)
+            st.plant.SetPositions(plant_ctx, st.iiwa, q)
+            st.plant.SetFreeBodyPose(plant_ctx, st.ball_body, RigidTransform(p_ball))
+            sensor_ctx = cam.sensor.GetMyContextFromRoot(ctx)
+            colour = cam.sensor.color_image_output_port().Eval(sensor_ctx).data.copy()
+            depth = cam.sensor.depth_image_32F_output_port().Eval(sensor_ctx).data.copy()
+            images.append((colour, depth))
+        (colour_a, depth_a), (colour_b, depth_b) = images
+        assert np.array_equal(colour_a, colour_b) and np.array_equal(depth_a, depth_b)
+        assert len(np.unique(colour_a.reshape(-1, colour_a.shape[-1]), axis=0)) > 50  # a real scene, not a blank image
 
 
 def test_no_ball_in_view_gives_no_detection(rendered_scene):

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry import SceneGraph
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Demultiplexer, DiscreteTimeDelay, Saturation
@@ -35,6 +36,7 @@ from catchthrow.systems.ball_aerodynamics import BallAerodynamicForce
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
 from catchthrow.systems.ball_tracker import CameraBallTracker
 from catchthrow.systems.camera import Camera, add_camera
+from catchthrow.systems.camera_scene import add_camera_scene
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import GripperController
 from catchthrow.systems.payload_switch import PayloadSwitch
@@ -59,15 +61,14 @@ class CatchThrowDiagram:
 
     def reset_to_defaults(self, root_context) -> None:
         """Every system's state and parameters in `root_context` back to its
-        defaults, except the scene graph's. Its one parameter is the geometry
-        state, which the trials never change (poses are recomputed from the
-        plant at each query); resetting it copies the model's, and with the
-        camera that clones the renderer, whose first frame is then slower.
-        The same as `diagram.SetDefaultContext` for everything a trial reads
-        (`tests/test_diagram_reuse.py`)."""
-        scene_graph = self.station.scene_graph
+        defaults, except the scene graphs'. A scene graph's one parameter is
+        its geometry state, which the trials never change (poses are
+        recomputed from the plant at each query); resetting it copies the
+        model's, and with the camera that clones the renderer, whose first
+        frame is then slower. The same as `diagram.SetDefaultContext` for
+        everything a trial reads (`tests/test_diagram_reuse.py`)."""
         for system in self.diagram.GetSystems():
-            if system is not scene_graph:
+            if not isinstance(system, SceneGraph):
                 system.SetDefaultContext(system.GetMyMutableContextFromRoot(root_context))
 
     def start_trial(self, root_context, seed: int) -> None:
@@ -126,7 +127,9 @@ def build_diagram(scenario: Scenario, design: ThrowDesign, trial_seed: int, *, m
     P = scenario.perception
     camera = None
     if P.mode == "camera":
-        camera = add_camera(builder, station.scene_graph, P)
+        # The camera renders its own scene graph's copy of the station's
+        # perception geometry, posed only when it renders (systems/camera_scene.py).
+        camera = add_camera(builder, add_camera_scene(builder, station), P)
         predictor = builder.AddNamedSystem(
             "ball_trajectory_predictor",
             CameraBallTracker(
