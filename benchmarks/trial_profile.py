@@ -48,6 +48,7 @@ import time
 import numpy as np
 
 from catchthrow.config import load_scenario, with_overrides
+from catchthrow.robot import ik
 from catchthrow.sim.trial import run_trial
 
 # Phase → the functions (file suffix, function name) whose cumulative time it is.
@@ -147,10 +148,15 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory(prefix="trial_profile_") as out_dir:
         for seed in range(args.seed, args.seed + args.trials):
+            # Each run of a seed solves its catch IKs as a first run does: a
+            # worker runs a seed once, and the IK answers a repeated solve
+            # from the ones made (robot/ik.py).
+            ik._SOLVED.clear()
             t0 = time.perf_counter()
             result = run_trial(scenario, seed)
             wall = time.perf_counter() - t0
             write_s = _write(out_dir, seed, result)
+            ik._SOLVED.clear()
             profiler = cProfile.Profile()
             profiler.enable()
             run_trial(scenario, seed)
