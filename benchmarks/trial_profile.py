@@ -151,12 +151,12 @@ def main():
             # Each run of a seed solves its catch IKs as a first run does: a
             # worker runs a seed once, and the IK answers a repeated solve
             # from the ones made (robot/ik.py).
-            ik._SOLVED.clear()
+            ik.forget_solves()
             t0 = time.perf_counter()
             result = run_trial(scenario, seed)
             wall = time.perf_counter() - t0
             write_s = _write(out_dir, seed, result)
-            ik._SOLVED.clear()
+            ik.forget_solves()
             profiler = cProfile.Profile()
             profiler.enable()
             run_trial(scenario, seed)

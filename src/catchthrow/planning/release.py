@@ -102,16 +102,12 @@ class _BallPointKinematics:
         return found
 
 
-def _landing_residual(q, qd, base_m, target_m, point=None):
-    """Horizontal landing miss (2,), smooth where the ball reaches the plane.
-    `point`: a `_BallPointKinematics` to take the ball point's kinematics from."""
-    if point is None:
-        p_r = kinematics.point_position(q) + base_m
-        v0 = kinematics.point_velocity(q, qd)
-    else:
-        p, J_v = point(q)
-        p_r = p + base_m
-        v0 = J_v @ np.asarray(qd, dtype=float)
+def _landing_residual(q, qd, base_m, target_m, point: _BallPointKinematics):
+    """Horizontal landing miss (2,), smooth where the ball reaches the plane;
+    the ball point's kinematics from `point`."""
+    p, J_v = point(q)
+    p_r = p + base_m
+    v0 = J_v @ np.asarray(qd, dtype=float)
     g = -ballistics.GRAVITY_MPS2[2]
     dz = p_r[2] - target_m[2]
     disc = max(v0[2] ** 2 + 2 * g * dz, 1e-9)

@@ -66,6 +66,12 @@ def solve_catch_ik(p_target_base_m, approach_axis, q_seed_rad, q_posture_rad, **
     return IkResult(found.q_rad.copy(), found.position_error_m, found.axis_error_rad, found.converged)
 
 
+def forget_solves() -> None:
+    """Empty the solves `solve_catch_ik` answers from (a benchmark that runs
+    a seed twice times the second run as a first one)."""
+    _SOLVED.clear()
+
+
 def _solve_catch_ik(
     p_target_base_m: np.ndarray,
     approach_axis: np.ndarray,

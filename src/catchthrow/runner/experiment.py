@@ -135,7 +135,7 @@ def render_threads(n_workers: int) -> int:
     """The rasteriser threads for each of `n_workers` rendering workers: the
     cores shared out, at least one. With a thread per core in every worker,
     the renders of one worker preempt the others' planners: in 80 camera
-    trials on 2 workers (2 cores), 3 transitions took 2.9–4.5 ms (about an
+    trials on 2 workers (2 cores), 3 transitions took 3.1–4.5 ms (about an
     OS time slice), against at most 0.66 ms with one thread each; the images
     are the same (benchmarks/profiles.md, "Eleventh session")."""
     return max(1, (os.cpu_count() or 1) // max(1, n_workers))

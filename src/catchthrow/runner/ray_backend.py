@@ -164,8 +164,8 @@ def _trial_task(
     setup = (scenario_yaml, trial_fn)
     if _WORKER_SETUP.get("setup") != setup:  # a worker process serves one run after another
         _install_design_files(design_files)
-        # A task takes one CPU, so the node runs a worker per core: one rasteriser thread each.
-        experiment._init_worker(scenario_yaml, trial_fn, None, experiment.render_threads(os.cpu_count() or 1))
+        # A task takes one CPU, so a node runs up to a worker per core: one rasteriser thread each.
+        experiment._init_worker(scenario_yaml, trial_fn, None, 1)
         _WORKER_SETUP["setup"] = setup
     sink = _TraceBytes() if save_traces else None
     experiment._WORKER["run"] = sink
