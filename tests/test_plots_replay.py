@@ -17,8 +17,12 @@ then a ballistic arc to the floor; a SPEC §5 record to match.
 
 from __future__ import annotations
 
+import base64
+import fcntl
+import json
 import os
 import re
+import select
 import shutil
 import subprocess
 import time
@@ -47,6 +51,8 @@ V_R = np.array([1.4, -0.15, 1.4])  # release velocity, m/s
 
 # Chromium flags that render Meshcat's WebGL scene headless on a CPU-only box:
 # SwiftShader (software GL) must be allowed explicitly since Chromium 120+.
+# (Its start-up, which compiles SwiftShader's shaders, costs about 8 CPU-s:
+# one browser takes all of a test's screenshots.)
 CHROMIUM_FLAGS = (
     "--headless",
     "--no-sandbox",
@@ -57,11 +63,96 @@ CHROMIUM_FLAGS = (
     "--disable-component-update",
     "--disable-sync",
     "--window-size=800,600",
-    "--virtual-time-budget=5000",
     "--use-gl=angle",
     "--use-angle=swiftshader",
     "--enable-unsafe-swiftshader",
 )
+
+
+ANSWER_TIMEOUT_S = 120.0
+
+
+class HeadlessChromium:
+    """One headless Chromium driven over the DevTools protocol on a pipe
+    (`--remote-debugging-pipe`: the browser reads commands on fd 3 and
+    answers on fd 4, each a JSON message ending in NUL)."""
+
+    def __init__(self, chromium: str, profile_dir: Path):
+        to_browser_r, self._to_browser = os.pipe()
+        self._from_browser, from_browser_w = os.pipe()
+        # Above fd 4 first: a pipe end may itself be 3 or 4.
+        ends = [fcntl.fcntl(fd, fcntl.F_DUPFD_CLOEXEC, 10) for fd in (to_browser_r, from_browser_w)]
+        os.close(to_browser_r)
+        os.close(from_browser_w)
+
+        def wire():
+            os.dup2(ends[0], 3)
+            os.dup2(ends[1], 4)
+
+        self.log = profile_dir.with_suffix(".stderr")
+        with self.log.open("w") as log:  # a file: a full pipe would stall the browser
+            self.proc = subprocess.Popen(
+                [chromium, *CHROMIUM_FLAGS, "--remote-debugging-pipe", f"--user-data-dir={profile_dir}", "about:blank"],
+                preexec_fn=wire,
+                close_fds=False,
+                stdout=subprocess.DEVNULL,
+                stderr=log,
+            )
+        for fd in ends:
+            os.close(fd)
+        self._id, self._buffer, self._session = 0, b"", None
+
+    def _message(self) -> dict:
+        deadline = time.monotonic() + ANSWER_TIMEOUT_S
+        while b"\0" not in self._buffer:
+            ready, _, _ = select.select([self._from_browser], [], [], max(0.0, deadline - time.monotonic()))
+            chunk = os.read(self._from_browser, 1 << 20) if ready else None
+            if not chunk:
+                why = "closed the pipe" if ready else f"sent nothing for {ANSWER_TIMEOUT_S} s"
+                raise RuntimeError(f"Chromium {why}:\n{self.log.read_text(errors='replace')[-3000:]}")
+            self._buffer += chunk
+        message, self._buffer = self._buffer.split(b"\0", 1)
+        return json.loads(message)
+
+    def call(self, method: str, **params) -> dict:
+        self._id += 1
+        message = {"id": self._id, "method": method, "params": params}
+        if self._session is not None:
+            message["sessionId"] = self._session
+        os.write(self._to_browser, json.dumps(message).encode() + b"\0")
+        while True:
+            answer = self._message()
+            if answer.get("id") == self._id:
+                if "error" in answer:
+                    raise RuntimeError(f"{method}: {answer['error']}")
+                return answer["result"]
+            # an event: none is waited for
+
+    def open(self, url: str, width: int, height: int, timeout_s: float = 120.0) -> None:
+        """A page at `url` in a width × height viewport, loaded."""
+        target = self.call("Target.createTarget", url=url)["targetId"]
+        self._session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+        self.call("Emulation.setDeviceMetricsOverride", width=width, height=height, deviceScaleFactor=1, mobile=False)
+        deadline = time.monotonic() + timeout_s
+        while self.call("Runtime.evaluate", expression="document.readyState")["result"]["value"] != "complete":
+            assert time.monotonic() < deadline, f"{url} did not load in {timeout_s} s"
+            time.sleep(0.05)
+
+    def screenshot(self, out_png: Path) -> Path:
+        out_png.write_bytes(base64.b64decode(self.call("Page.captureScreenshot", format="png")["data"]))
+        return out_png
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            try:
+                self._session = None
+                self.call("Browser.close")
+                self.proc.wait(timeout=30)
+            except (RuntimeError, OSError, subprocess.TimeoutExpired):
+                self.proc.kill()
+                self.proc.wait()
+        os.close(self._to_browser)
+        os.close(self._from_browser)
 
 
 MUZZLE = np.array([3.8, 0.55, 1.0])
@@ -406,26 +497,23 @@ def test_replay_renders_in_headless_chromium(source, request, tmp_path):
     else:
         replay_html = request.getfixturevalue("cli_trial_300") / "replay.html"
 
-    def screenshot(name: str, budget_ms: int) -> Path:
-        shot = tmp_path / f"{name}.png"
-        flags = [
-            f if not f.startswith("--virtual-time-budget") else f"--virtual-time-budget={budget_ms}"
-            for f in CHROMIUM_FLAGS
-        ]
-        cmd = [
-            chromium,
-            *flags,
-            f"--user-data-dir={tmp_path / ('profile_' + name)}",
-            f"--screenshot={shot}",
-            replay_html.resolve().as_uri(),
-        ]
+    # The first shot a second after the page has loaded (the scene is in
+    # well before), then three later ones. The replay loops with the trial's
+    # own period (~1.7 s for a real one), so a single later instant can land
+    # close to the same phase: take three.
+    browser = HeadlessChromium(chromium, tmp_path / "profile")
+    try:
         t0 = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-        print(f"chromium {name}: {time.perf_counter() - t0:.2f} s, rc={proc.returncode}")
-        assert shot.exists(), f"no screenshot; rc={proc.returncode}\n{proc.stderr[-3000:]}"
-        return shot
-
-    shot = screenshot("replay", 5000)
+        browser.open(replay_html.resolve().as_uri(), 800, 600)
+        time.sleep(1.0)
+        shot = browser.screenshot(tmp_path / "replay.png")
+        later_shots = []
+        for k, pause_s in enumerate((0.4, 0.4, 0.7)):
+            time.sleep(pause_s)
+            later_shots.append(browser.screenshot(tmp_path / f"later_{k}.png"))
+        print(f"chromium: {time.perf_counter() - t0:.2f} s")
+    finally:
+        browser.close()
     with Image.open(shot) as im:
         rgb = im.convert("RGB")
         assert rgb.size == (800, 600)
@@ -440,12 +528,10 @@ def test_replay_renders_in_headless_chromium(source, request, tmp_path):
     assert orange.sum() > 300, f"no iiwa orange in the screenshot ({orange.sum()} px)"
     # not a single flat colour: the most common colour covers under 90 % of the frame
     assert max(c for c, _ in colours) < 0.9 * a.shape[0] * a.shape[1]
-    # the animation plays: later (virtual time) the arm and ball have moved.
-    # The replay loops with the trial's own period (~1.7 s for a real one),
-    # so a single later instant can land close to the same phase: take three.
+    # the animation plays: later the arm and ball have moved.
     changed = []
-    for budget_ms in (5400, 5800, 6500):
-        with Image.open(screenshot(f"later_{budget_ms}", budget_ms)) as later:
+    for later_shot in later_shots:
+        with Image.open(later_shot) as later:
             changed.append(int((np.abs(np.asarray(later.convert("RGB"), dtype=int) - a).max(axis=2) > 40).sum()))
     assert max(changed) > 200, f"the replay did not animate ({changed} px changed)"
 
