@@ -369,13 +369,21 @@ def _cone_configurations(p_base, facing, cone_rad, seeds, q_nominal, v_hand_mps)
             yield q_i, qd_i
 
 
-def reach_margin_s(prediction: BallPrediction, q_from_rad, t_from_s: float, base_m, catch, horizon_s: float = 2.0):
+def reach_margin_s(
+    prediction: BallPrediction, q_from_rad, t_from_s: float, base_m, catch, horizon_s: float = 2.0,
+    *, enough_s: float = np.inf,
+):
     """The largest (t_i − t_from) − reach over the intercepts in reach of the
     predicted path (the cone search of `plan_catch`, one seed chain from
     q_from at rest), reach the time-optimal motion's duration within
     `catch.rescue_speed_fraction_max` of rated speed (the rescue's); −inf
     where no configuration reaches the ball. ≥ 0: catchable from q_from in
-    time."""
+    time.
+
+    With `enough_s`, the search stops at the first intercept whose margin is
+    at least that, and returns that margin: whether the largest margin
+    reaches `enough_s` is then answered the same, without the later
+    intercepts' solves."""
     cone_rad = np.deg2rad(cone_half_angle_deg(catch.approach_tilts_deg))
     q_from = np.asarray(q_from_rad, float)
     best, previous = -np.inf, None
@@ -392,6 +400,8 @@ def reach_margin_s(prediction: BallPrediction, q_from_rad, t_from_s: float, base
             if reach is not None:
                 best = max(best, (t_i - t_from_s) - reach)
             break
+        if best >= enough_s:
+            return best
         previous = here
     return best
 

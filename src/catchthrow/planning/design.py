@@ -215,7 +215,8 @@ def ready_posture_scores(scenario: Scenario, launches) -> tuple[list[np.ndarray]
         q = catch_planner.ready_posture(p, base, scenario.catch.ready_shoulder_distance_m)
         candidates.append(q)
         scores.append(sum(
-            catch_planner.reach_margin_s(other, q, t_first, base, scenario.catch) >= 0.0 for other in predictions
+            catch_planner.reach_margin_s(other, q, t_first, base, scenario.catch, enough_s=0.0) >= 0.0
+            for other in predictions
         ))
         if scores[0] == len(predictions):
             break
