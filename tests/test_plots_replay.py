@@ -480,13 +480,27 @@ def _chromium() -> str | None:
     return None
 
 
+def _rgb(png: Path) -> np.ndarray:
+    from PIL import Image
+
+    with Image.open(png) as im:
+        return np.asarray(im.convert("RGB"), dtype=int)
+
+
+def _iiwa_orange(rgb: np.ndarray) -> np.ndarray:
+    """The iiwa's orange links (1.0, 0.42, 0.04 lit): strongly red, mid green, little blue."""
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    return (r > 150) & (g > 40) & (g < 0.75 * r) & (b < 0.45 * g + 20) & (r - b > 100)
+
+
+SCENE_TIMEOUT_S = 90.0
+
+
 @pytest.mark.browser
 @pytest.mark.parametrize("source", ["synthetic", "trial_command_seed_300"])
 def test_replay_renders_in_headless_chromium(source, request, tmp_path):
     """The synthetic trial's replay, and the one `catchthrow trial --seed 300
     --html` wrote from a real simulated trial."""
-    from PIL import Image
-
     chromium = _chromium()
     if chromium is None:
         if "CI" in os.environ:
@@ -497,42 +511,39 @@ def test_replay_renders_in_headless_chromium(source, request, tmp_path):
     else:
         replay_html = request.getfixturevalue("cli_trial_300") / "replay.html"
 
-    # The first shot a second after the page has loaded (the scene is in
-    # well before), then three later ones. The replay loops with the trial's
-    # own period (~1.7 s for a real one), so a single later instant can land
+    # The page loads, then the viewer builds the scene from the embedded
+    # commands (its meshes decode asynchronously: seconds when the machine is
+    # busy). The first shot is the first, at 0.5 s intervals, to show the
+    # iiwa; then three later ones. The replay loops with the trial's own
+    # period (~1.7 s for a real one), so a single later instant can land
     # close to the same phase: take three.
     browser = HeadlessChromium(chromium, tmp_path / "profile")
     try:
         t0 = time.perf_counter()
         browser.open(replay_html.resolve().as_uri(), 800, 600)
-        time.sleep(1.0)
-        shot = browser.screenshot(tmp_path / "replay.png")
+        deadline = time.monotonic() + SCENE_TIMEOUT_S
+        while True:
+            a = _rgb(browser.screenshot(tmp_path / "replay.png"))
+            if _iiwa_orange(a).sum() > 300 or time.monotonic() > deadline:
+                break
+            time.sleep(0.5)
         later_shots = []
         for k, pause_s in enumerate((0.4, 0.4, 0.7)):
             time.sleep(pause_s)
-            later_shots.append(browser.screenshot(tmp_path / f"later_{k}.png"))
+            later_shots.append(_rgb(browser.screenshot(tmp_path / f"later_{k}.png")))
         print(f"chromium: {time.perf_counter() - t0:.2f} s")
     finally:
         browser.close()
-    with Image.open(shot) as im:
-        rgb = im.convert("RGB")
-        assert rgb.size == (800, 600)
-        colours = rgb.getcolors(maxcolors=1 << 20)
-        assert colours is not None and len(colours) > 200, (
-            f"blank-looking screenshot: {colours and len(colours)} colours"
-        )
-        a = np.asarray(rgb, dtype=int)
-    # the iiwa's orange links (1.0, 0.42, 0.04 lit): strongly red, mid green, little blue
-    r, g, b = a[..., 0], a[..., 1], a[..., 2]
-    orange = (r > 150) & (g > 40) & (g < 0.75 * r) & (b < 0.45 * g + 20) & (r - b > 100)
-    assert orange.sum() > 300, f"no iiwa orange in the screenshot ({orange.sum()} px)"
+    assert a.shape == (600, 800, 3)
+    assert _iiwa_orange(a).sum() > 300, (
+        f"no iiwa orange in the screenshot ({_iiwa_orange(a).sum()} px) {SCENE_TIMEOUT_S} s after the page loaded"
+    )
+    colours = np.unique(a.reshape(-1, 3), axis=0, return_counts=True)[1]
+    assert len(colours) > 200, f"blank-looking screenshot: {len(colours)} colours"
     # not a single flat colour: the most common colour covers under 90 % of the frame
-    assert max(c for c, _ in colours) < 0.9 * a.shape[0] * a.shape[1]
+    assert colours.max() < 0.9 * a.shape[0] * a.shape[1]
     # the animation plays: later the arm and ball have moved.
-    changed = []
-    for later_shot in later_shots:
-        with Image.open(later_shot) as later:
-            changed.append(int((np.abs(np.asarray(later.convert("RGB"), dtype=int) - a).max(axis=2) > 40).sum()))
+    changed = [int((np.abs(later - a).max(axis=2) > 40).sum()) for later in later_shots]
     assert max(changed) > 200, f"the replay did not animate ({changed} px changed)"
 
 
