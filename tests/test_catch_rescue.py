@@ -76,6 +76,26 @@ def test_the_default_launcher_keeps_its_nominal_ready_posture(scenario):
     assert scores == [len(launches)]
 
 
+def test_the_early_stop_of_the_reach_margin_gives_the_same_answer(scenario, design):
+    """`reach_margin_s(enough_s=0)` stops at the first intercept reached in
+    time: whether the margin is ≥ 0 is what the full search says, and the
+    margin it returns is one of those the full search took the largest of."""
+    t_first = scenario.perception.delay_s
+    base = scenario.base_position_m()
+    q_far = design.q_ready_rad + np.array([0.0, 0.0, 0.0, 0.9, 0.0, 0.0, 0.0])  # the elbow 0.9 rad away: less margin
+    too_fast = launch_from_values(scenario, 7.5, 15.0, 0.0)  # in reach, never in time (a margin of about -0.39 s)
+    answers = []
+    for launch in [nominal_launch(scenario), draw_launch(scenario, 10_001), too_fast]:
+        prediction = design_module._prediction_from_launch(launch)
+        for q_from in (design.q_ready_rad, q_far):
+            full = catch_planner.reach_margin_s(prediction, q_from, t_first, base, scenario.catch)
+            early = catch_planner.reach_margin_s(prediction, q_from, t_first, base, scenario.catch, enough_s=0.0)
+            assert (early >= 0.0) == (full >= 0.0)
+            assert early <= full
+            answers.append(full >= 0.0)
+    assert answers[0] and not answers[-1]  # both answers are asked: the nominal launch is caught in time, the fast one not
+
+
 @pytest.mark.slow
 def test_a_wide_launcher_waits_where_more_of_its_launches_are_catchable(scenario, monkeypatch):
     from catchthrow.runner.coverage import CoverageGrid, height_scenario

@@ -524,7 +524,8 @@ def test_replay_renders_in_headless_chromium(source, request, tmp_path):
         deadline = time.monotonic() + SCENE_TIMEOUT_S
         while True:
             a = _rgb(browser.screenshot(tmp_path / "replay.png"))
-            if _iiwa_orange(a).sum() > 300 or time.monotonic() > deadline:
+            orange_px = int(_iiwa_orange(a).sum())
+            if orange_px > 300 or time.monotonic() > deadline:
                 break
             time.sleep(0.5)
         later_shots = []
@@ -535,9 +536,7 @@ def test_replay_renders_in_headless_chromium(source, request, tmp_path):
     finally:
         browser.close()
     assert a.shape == (600, 800, 3)
-    assert _iiwa_orange(a).sum() > 300, (
-        f"no iiwa orange in the screenshot ({_iiwa_orange(a).sum()} px) {SCENE_TIMEOUT_S} s after the page loaded"
-    )
+    assert orange_px > 300, f"no iiwa orange in the screenshot ({orange_px} px) {SCENE_TIMEOUT_S} s after the page loaded"
     colours = np.unique(a.reshape(-1, 3), axis=0, return_counts=True)[1]
     assert len(colours) > 200, f"blank-looking screenshot: {len(colours)} colours"
     # not a single flat colour: the most common colour covers under 90 % of the frame
