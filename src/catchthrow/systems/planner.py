@@ -22,6 +22,8 @@ from catchthrow.systems.trial_seed import TrialSeedParameter
 
 # The `reference` output's parts: desired state (q, q̇), desired q̈, finger opening.
 REFERENCE_SIZES = (14, 7, 1)
+# How many (trajectory, time) reference answers the planner keeps.
+_RECENT_REFERENCES = 4
 
 
 class MotionPlanner(LeafSystem):
@@ -46,6 +48,7 @@ class MotionPlanner(LeafSystem):
     def __init__(self, *, scenario: Scenario, throw_planner: ThrowPlanner, q_ready_rad, trial_seed: int):
         super().__init__()
         self._settings = FsmSettings.of_scenario(scenario, q_ready_rad)
+        self._recent: dict = {}
         self._throw_planner = throw_planner
         self._prediction = self.DeclareAbstractInputPort("prediction", AbstractValue.Make(None))
         self._catch_plan = self.DeclareAbstractInputPort("catch_plan", AbstractValue.Make(None))
@@ -123,7 +126,20 @@ class MotionPlanner(LeafSystem):
     def _reference(self, context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         fsm = context.get_abstract_state(self._fsm).get_value()
         traj = fsm_steps.reference_trajectory(fsm, lambda: self._catch_plan.Eval(context))
-        return fsm_steps.reference(traj, context.get_time(), self._settings.q_ready_rad)
+        t = context.get_time()
+        # The simulator sets the same time again between a step's stages and
+        # the plant's discrete updates, which empties Drake's cache of this
+        # output: the last few (trajectory, time) answers are kept here (the
+        # same numbers: the reference is a function of these two alone).
+        key = (id(traj), t)
+        hit = self._recent.get(key)
+        if hit is not None and hit[0] is traj:
+            return hit[1]
+        value = fsm_steps.reference(traj, t, self._settings.q_ready_rad)
+        if len(self._recent) >= _RECENT_REFERENCES:
+            self._recent.pop(next(iter(self._recent)))
+        self._recent[key] = (traj, value)  # holds traj: its id is not reused while the entry lives
+        return value
 
     def _width(self, context) -> float:
         return fsm_steps.gripper_width_m(context.get_abstract_state(self._fsm).get_value(), context.get_time(), self._settings)
