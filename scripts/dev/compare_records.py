@@ -13,7 +13,11 @@ fields and fields added on purpose, and each trial's trace array for array.
 The default set: `default` scenario, uct seeds 300-309 and sequential seeds
 300-304, each with ground-truth and camera perception (30 trials), in the
 kinematic fidelity; `--set seeds30` / `dynamic30`: uct, seeds 300-329, both
-perceptions, kinematic / dynamic.
+perceptions, kinematic / dynamic; `--set online10`: uct_online, camera,
+dynamic, seeds 300-309. `record --busy N` runs N spinning processes beside
+the set (a loaded machine). `compare --rel_tol R --abs_tol A` accepts
+numbers within R relative or A absolute, and lists every trial whose
+outcome (success, failure reason) changed.
 Exit code 0 when every record matches, 1 otherwise (each difference printed).
 """
 
@@ -56,11 +60,15 @@ SEEDS30_SET = (
     ("uct_camera", "uct", "camera", 300, 30, "cubic", "kinematic"),
 )
 DYNAMIC30_SET = tuple(row[:-1] + ("dynamic",) for row in SEEDS30_SET)
+# `--set online10`: `uct_online` with the camera, dynamic, seeds 300-309 (its
+# search is bounded by work: with `record --busy 2` the records are the same).
+ONLINE10_SET = (("uct_online_camera", "uct_online", "camera", 300, 10, "cubic", "dynamic"),)
 SETS = {
     "default": tuple(row + ("cubic", "kinematic") for row in DEFAULT_SET),
     "level3": tuple(row + ("kinematic",) for row in LEVEL3_SET),
     "seeds30": SEEDS30_SET,
     "dynamic30": DYNAMIC30_SET,
+    "online10": ONLINE10_SET,
 }
 
 
@@ -69,8 +77,23 @@ def _catchthrow() -> str:
     return str(exe) if exe.exists() else "catchthrow"
 
 
-def record(out: Path, scenario_name: str, workers: int | None, set_name: str = "default") -> int:
+# A busy process beside a recorded run: a core's worth of pure Python work.
+_SPIN = "while True:\n    pass\n"
+
+
+def record(out: Path, scenario_name: str, workers: int | None, set_name: str = "default", busy: int = 0) -> int:
+    """Run the set into `out`; with `busy` N, N processes spin beside it the whole time."""
     out.mkdir(parents=True, exist_ok=True)
+    spinners = [subprocess.Popen([sys.executable, "-c", _SPIN]) for _ in range(busy)]
+    try:
+        return _record(out, scenario_name, workers, set_name)
+    finally:
+        for proc in spinners:
+            proc.kill()
+            proc.wait()
+
+
+def _record(out: Path, scenario_name: str, workers: int | None, set_name: str) -> int:
     for name, planner, perception, seed, trials, order, fidelity in SETS[set_name]:
         cmd = [
             _catchthrow(), "experiment", "--scenario_name", scenario_name, "--planner", planner,
@@ -96,7 +119,8 @@ def _records(run_dir: Path) -> dict[int, dict]:
     return out
 
 
-def _diff(a, b, path: str, out: list[str], rel_tol: float, ignore: tuple = ()) -> None:
+def _diff(a, b, path: str, out: list[str], tol: tuple[float, float], ignore: tuple = ()) -> None:
+    """Each field of a and b that differs by more than tol = (relative, absolute)."""
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):
             if k in WALL_CLOCK_FIELDS or k in ADDED_FIELDS or (not path and k in ignore):
@@ -104,25 +128,25 @@ def _diff(a, b, path: str, out: list[str], rel_tol: float, ignore: tuple = ()) -
             if k not in a or k not in b:
                 out.append(f"{path}.{k}: only in {'after' if k in b else 'before'}")
                 continue
-            _diff(a[k], b[k], f"{path}.{k}", out, rel_tol)
+            _diff(a[k], b[k], f"{path}.{k}", out, tol)
         return
     if isinstance(a, list) and isinstance(b, list):
         if len(a) != len(b):
             out.append(f"{path}: length {len(a)} != {len(b)}")
             return
         for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            _diff(x, y, f"{path}[{i}]", out, rel_tol)
+            _diff(x, y, f"{path}[{i}]", out, tol)
         return
     numbers = (int, float)
     if isinstance(a, numbers) and isinstance(b, numbers) and not isinstance(a, bool) and not isinstance(b, bool):
-        if a == b or (rel_tol > 0 and math.isclose(a, b, rel_tol=rel_tol, abs_tol=rel_tol)):
+        if a == b or math.isclose(a, b, rel_tol=tol[0], abs_tol=tol[1]):
             return
     elif a == b:
         return
     out.append(f"{path}: {a!r} != {b!r}")
 
 
-def _diff_traces(before_dir: Path, after_dir: Path, a: dict, b: dict, out: list[str], rel_tol: float) -> None:
+def _diff_traces(before_dir: Path, after_dir: Path, a: dict, b: dict, out: list[str], tol: tuple[float, float]) -> None:
     """The trial's trace (every array of trace.npz), where both records name one."""
     if not (a.get("trace_path") and b.get("trace_path")):
         return
@@ -132,18 +156,26 @@ def _diff_traces(before_dir: Path, after_dir: Path, a: dict, b: dict, out: list[
             out.append(f"trace.{k}: only in {'after' if k in tb.files else 'before'}")
         elif ta[k].shape != tb[k].shape:
             out.append(f"trace.{k}: shape {ta[k].shape} != {tb[k].shape}")
-        elif not (np.array_equal(ta[k], tb[k]) or (rel_tol > 0 and np.allclose(ta[k], tb[k], rtol=rel_tol, atol=rel_tol))):
+        elif not (np.array_equal(ta[k], tb[k]) or np.allclose(ta[k], tb[k], rtol=tol[0], atol=tol[1])):
             i = int(np.argmax(np.abs(ta[k] - tb[k])))
             out.append(f"trace.{k}: differs (largest at flat index {i}: {ta[k].flat[i]!r} != {tb[k].flat[i]!r})")
 
 
-def compare(before: Path, after: Path, rel_tol: float, ignore: tuple = ()) -> int:
+def _outcome(record: dict) -> tuple:
+    failure = record.get("failure") or {}
+    return bool(record.get("success")), failure.get("reason")
+
+
+def compare(before: Path, after: Path, tol: tuple[float, float] = (0.0, 0.0), ignore: tuple = ()) -> int:
+    """Print every record (and trace) that differs beyond `tol` and every
+    trial whose outcome (success, failure reason) changed; 0 when none did."""
     runs = sorted(p.name for p in before.iterdir() if (p / "trials.jsonl").is_file())
     if not runs:
         print(f"{before}: no runs with a trials.jsonl", file=sys.stderr)
         return 1
     differences = 0
     n = 0
+    outcomes: list[str] = []
     for name in runs:
         if not (after / name / "trials.jsonl").is_file():
             print(f"{name}: missing in {after}")
@@ -157,15 +189,19 @@ def compare(before: Path, after: Path, rel_tol: float, ignore: tuple = ()) -> in
                 differences += 1
                 continue
             out: list[str] = []
-            _diff(a[seed], b[seed], "", out, rel_tol, ignore)
-            _diff_traces(before / name, after / name, a[seed], b[seed], out, rel_tol)
+            _diff(a[seed], b[seed], "", out, tol, ignore)
+            _diff_traces(before / name, after / name, a[seed], b[seed], out, tol)
+            if _outcome(a[seed]) != _outcome(b[seed]):
+                outcomes.append(f"{name} seed {seed}: {_outcome(a[seed])} -> {_outcome(b[seed])}")
             if out:
                 differences += 1
                 print(f"{name} seed {seed}: {len(out)} field(s) differ")
                 for line in out[:20]:
                     print(f"    {line}")
     ignored = ", ".join(WALL_CLOCK_FIELDS + ADDED_FIELDS + tuple(ignore))
-    print(f"{n - differences}/{n} records and their traces identical (ignoring {ignored})")
+    within = "identical" if tol == (0.0, 0.0) else f"equal within {tol[0]:g} relative or {tol[1]:g} absolute"
+    print(f"{n - differences}/{n} records and their traces {within} (ignoring {ignored})")
+    print(f"{len(outcomes)} outcome(s) changed" + "".join(f"\n    {line}" for line in outcomes))
     return 0 if differences == 0 else 1
 
 
@@ -177,18 +213,21 @@ def main() -> int:
     r.add_argument("--scenario_name", default="default")
     r.add_argument("--workers", type=int, default=None)
     r.add_argument("--set", dest="set_name", choices=sorted(SETS), default="default")
+    r.add_argument("--busy", type=int, default=0, help="this many processes spin beside the run (a loaded machine)")
     c = sub.add_parser("compare", help="compare two recorded sets")
     c.add_argument("before", type=Path)
     c.add_argument("after", type=Path)
-    c.add_argument("--rel_tol", type=float, default=0.0, help="numeric tolerance (default 0: bit-identical)")
+    c.add_argument("--rel_tol", type=float, default=0.0, help="relative tolerance (default 0: bit-identical)")
+    c.add_argument("--abs_tol", type=float, default=None, help="absolute tolerance (default: --rel_tol)")
     c.add_argument(
         "--ignore", action="append", default=[],
         help="a top-level field a change redefined on purpose (repeatable), e.g. c1_joint_velocity_jump",
     )
     args = p.parse_args()
     if args.command == "record":
-        return record(args.out, args.scenario_name, args.workers, args.set_name)
-    return compare(args.before, args.after, args.rel_tol, tuple(args.ignore))
+        return record(args.out, args.scenario_name, args.workers, args.set_name, args.busy)
+    abs_tol = args.rel_tol if args.abs_tol is None else args.abs_tol
+    return compare(args.before, args.after, (args.rel_tol, abs_tol), tuple(args.ignore))
 
 
 if __name__ == "__main__":
