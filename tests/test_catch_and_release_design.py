@@ -4,6 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from threadpoolctl import threadpool_limits
 
 from catchthrow.planning.catch import FOLLOW_THROUGH_S, catch_motion, tilted_axis
 from catchthrow.planning.hermite import CubicHermiteTrajectory
@@ -90,6 +91,14 @@ def test_throw_bounds_are_the_sampled_throws_exactly():
 
 
 def test_fixed_release_drops_a_catch_state_no_release_suits_and_serves_the_rest():
+    # On one BLAS thread, as every design is computed (planning/design.py):
+    # there the drops' warm-started path ends at a worse optimum, which only
+    # the kept sets' fresh solves recover.
+    with threadpool_limits(limits=1, user_api="blas"):
+        _drops_a_catch_state_no_release_suits_and_serves_the_rest()
+
+
+def _drops_a_catch_state_no_release_suits_and_serves_the_rest():
     base, target = np.zeros(3), np.array([1.3, 0.0, 0.0])
     q_a = np.array([1.3, 0.6, 0.3, -1.4, 0.9, -1.9, 0.0])  # near the default ready posture
     near = [(q_a + d, np.zeros(7)) for d in np.linspace(-0.05, 0.05, 4)[:, None] * np.ones(7)]

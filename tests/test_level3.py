@@ -209,8 +209,6 @@ def test_library_and_online_choices_from_a_catch_state(scenario, design, small_l
         for choice in (lib, online):
             r = release_state(choice.q_r_rad, choice.qd_r_radps, scenario.base_position_m(), scenario.landing_aim_m())
             assert r.landing_error_m < 1e-6
-        # No time: the library's answer stands.
-        assert online_release.online_choice(small_library, "cubic", q_c, qd_c, np.zeros(7), budget_s=0.0, fallback=lib) is lib
         for planner in ("uct_library", "uct_online"):
             for order in ("cubic", "ruckig"):
                 s = dc.replace(sc, throw=dc.replace(sc.throw, planner=planner, order=order))
@@ -222,6 +220,32 @@ def test_library_and_online_choices_from_a_catch_state(scenario, design, small_l
                 np.testing.assert_allclose(traj.position(2.0), q_c, atol=1e-9)
                 np.testing.assert_allclose(traj.velocity(2.0), qd_c, atol=1e-9)
                 np.testing.assert_allclose(traj.velocity(plan.t_release_s), plan.qd_r_radps, atol=1e-7)
+
+
+def test_the_online_search_is_bounded_by_its_work_not_the_clock(design, small_library, monkeypatch):
+    """The same measured state gives the same release however slow the
+    machine is: the search never reads the clock (here a clock that jumps a
+    second at every reading, and one that raises)."""
+    import time
+
+    states = [(q + 0.01, qd) for q, qd in design.catch_states[:4]]
+    for order in ("cubic", "ruckig"):
+        expected = [online_release.online_choice(small_library, order, q, qd, np.zeros(7)) for q, qd in states]
+        assert any(choice is not None and choice.source == "online" for choice in expected)
+
+        def no_clock():
+            raise AssertionError("the online search read the clock")
+
+        monkeypatch.setattr(time, "perf_counter", no_clock)
+        monkeypatch.setattr(time, "monotonic", no_clock)
+        monkeypatch.setattr(time, "time", no_clock)
+        got = [online_release.online_choice(small_library, order, q, qd, np.zeros(7)) for q, qd in states]
+        monkeypatch.undo()
+        for a, b in zip(expected, got, strict=True):
+            assert (a is None) == (b is None)
+            if a is not None:
+                assert a.cost() == b.cost() and a.source == b.source
+                np.testing.assert_array_equal(a.qd_r_radps, b.qd_r_radps)
 
 
 def test_sequential_with_ruckig_is_refused(scenario):

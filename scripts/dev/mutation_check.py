@@ -51,6 +51,18 @@ CASES = {
         "        ratios = np.abs(qd) / VELOCITY_LIMIT_RADPS",
         "        ratios = np.abs(throw.trajectory.velocity(t)) / VELOCITY_LIMIT_RADPS if throw is not None else np.abs(qd) / VELOCITY_LIMIT_RADPS",
         ["tests/test_record.py", "-k", "trajectory_metrics"]),
+    "the online search stops at a clock budget": ("src/catchthrow/planning/online_release.py",
+        "    while probes:\n",
+        "    import time\n\n    deadline = time.perf_counter() + 0.0035\n    while probes and time.perf_counter() <= deadline:\n",
+        ["tests/test_level3.py", "-k", "not_the_clock"]),
+    "the design on the machine's BLAS threads": ("src/catchthrow/planning/design.py",
+        '        with threadpool_limits(limits=1, user_api="blas"):',
+        '        with threadpool_limits(limits=None, user_api="blas"):',
+        ["tests/test_design_threads.py"]),
+    "the kept catch states not solved again as a design of their own": ("src/catchthrow/planning/release_design.py",
+        "    for states in trail:\n",
+        "    for states in []:\n",
+        ["tests/test_catch_and_release_design.py", "-k", "drops"]),
 }
 
 

@@ -22,6 +22,8 @@ import os
 from pathlib import Path
 
 import numpy as np
+import scipy.optimize  # noqa: F401  (its BLAS loaded here, so that `one_blas_thread` reaches it)
+from threadpoolctl import threadpool_limits
 
 from catchthrow import designs, seeds
 from catchthrow.config import LEVEL3_PLANNERS, Scenario, dump_scenario
@@ -250,6 +252,24 @@ def best_ready_posture(candidates: list[np.ndarray], scores: list[int]) -> np.nd
     return candidates[best]
 
 
+def one_blas_thread(compute):
+    """`compute` on one BLAS thread. The design's multistarts follow SLSQP's
+    path, and BLAS sums a large product in an order that depends on its
+    thread count: the same scenario's design came out different in the last
+    bits with OPENBLAS_NUM_THREADS 1 and 2 (and a path can end at another
+    optimum). Ray sets OMP_NUM_THREADS=1 in its workers, and each machine
+    has its own core count: on one thread the design is the same everywhere
+    (tests/test_design_threads.py)."""
+
+    @functools.wraps(compute)
+    def on_one_thread(*args, **kwargs):
+        with threadpool_limits(limits=1, user_api="blas"):
+            return compute(*args, **kwargs)
+
+    return on_one_thread
+
+
+@one_blas_thread
 def compute_design(scenario: Scenario) -> ThrowDesign:
     """Two passes: release state for the catches a throw-blind selector would
     make; then again for the catches the throw-aware selector makes with the
@@ -283,6 +303,7 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
     return design
 
 
+@one_blas_thread
 def compute_library(scenario: Scenario, design: ThrowDesign) -> ReleaseLibrary | None:
     """The release library, in two passes like the fixed design: entries for
     the design's catch states and for the catch states the grasp selector

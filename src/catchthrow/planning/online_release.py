@@ -16,32 +16,39 @@ state lands on the target by eq. (11), so the choice is about the throw.
   of those, shorter Δt_r with the release joint velocity re-optimised in
   the arm's null space at the release configuration (the same ball
   velocity, so still exactly on the target; `throw_eval.least_loaded_velocity`).
-  It stops at `budget_s`, keeps the best feasible answer found, and falls
-  back to the library's choice.
+  It keeps the best feasible answer found, and falls back to the library's
+  choice.
 
 With `throw.order: ruckig` the release time is Ruckig's: the candidates
 (q_r, q̇_r) are the same, and the choice is the one with the shortest
 time-optimal segment that stays within the position limits (the null-space
 re-optimised q̇_r is tried for the `RUCKIG_REOPTIMISED` best).
 
-The search is bounded by its work (a fixed number of candidates, bisection
-rounds and null-space steps), so that its answer depends on the measured
-state only; the budget is a safety net for a loaded machine. The candidates'
-release times are bisected together, one evaluation per round
-(`throw_eval.pair_loads`).
+The search is bounded by its work alone (a fixed number of candidates,
+bisection rounds and null-space steps), never by the clock: its answer
+depends on the measured state only, on any machine and under any load. The
+work is sized to the paper's 5 ms transition budget
+(docs/performance.md, transition latency). The candidates' release times
+are bisected together, one evaluation per round (`throw_eval.pair_loads`).
 """
 
 from __future__ import annotations
 
 import functools
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from catchthrow.planning import ruckig_segment
 from catchthrow.planning.release_library import ReleaseLibrary
-from catchthrow.planning.throw_eval import least_loaded_velocity, levels_load, pair_loads, stacked_bases, throw_basis
+from catchthrow.planning.throw_eval import (
+    least_loaded_velocity,
+    levels_load,
+    null_space,
+    pair_loads,
+    stacked_bases,
+    throw_basis,
+)
 from catchthrow.robot.limits import THROW_SPEED_FRACTION
 
 LIBRARY_CANDIDATES = 8
@@ -51,16 +58,19 @@ OFFSET_STEP_S = 0.005
 MIN_RELEASE_OFFSET_S = 0.15
 MAX_RELEASE_OFFSET_S = 0.60
 # The null-space re-optimisation shortens the release time by at most this
-# many grid steps (20 ms): a bound on the search's work (about 0.4 ms each).
-NULL_SPACE_STEPS = 4
-# The online optimisation's time budget (the paper's latency budget is 5 ms;
-# the rest is the final exact check and building the trajectory).
-ONLINE_BUDGET_S = 0.0035
+# many grid steps (10 ms): a bound on the search's work (about 0.4 ms each).
+# Over 300 sampled catch states each of `default` and `pass_through` two
+# steps give 4.6 of the 5.8 ms (default) and 4.0 of the 4.2 ms (pass_through)
+# mean shortening that four give, at half the worst-case work.
+NULL_SPACE_STEPS = 2
 
 
 def warm_up(library: ReleaseLibrary, order: str) -> None:
-    """Sample every throw basis the choices can ask for, before the first
-    catch (each takes ~0.3 ms once; the latency budget is for planning)."""
+    """Sample every throw basis the choices can ask for, and every library
+    release configuration's null space, before the first catch (each takes
+    ~0.05–0.3 ms once; the latency budget is for planning)."""
+    for q_r in library.q_r_rad:
+        null_space(q_r)
     if order == "ruckig":
         order = "cubic"
     offsets = {e.release_offset_s for e in library.entries}
@@ -163,18 +173,18 @@ def _levels(own: tuple[float, ...]) -> tuple[float, ...]:
     return tuple(levels)
 
 
-def _shortest_offsets(order, tail_s, q_c, qd_c, Q_r, QD_r, starts_s, deadline: float) -> list:
+def _shortest_offsets(order, tail_s, q_c, qd_c, Q_r, QD_r, starts_s) -> list:
     """For each release state (Q_r[e], Q̇_r[e]): (Δt_r, load), the shortest
     grid release time ≥ MIN at which its throw is within limits, by bisection
     below starts_s[e] (or a search upwards, in 50 ms steps, while that itself
-    is not); None if none (or the deadline passed before one was found). The
-    release states advance together: one evaluation per round."""
+    is not); None if none. The release states advance together: one
+    evaluation per round, at most about log2(90) + 9 rounds."""
     n = len(Q_r)
     best: list = [None] * n
     lo = [MIN_RELEASE_OFFSET_S - OFFSET_STEP_S] * n  # infeasible sentinel
     hi = [_grid(s) for s in starts_s]
     probes = {e: hi[e] for e in range(n)}  # e → the release time tried next
-    while probes and time.perf_counter() <= deadline:
+    while probes:
         loads = _probe(order, tail_s, q_c, qd_c, Q_r, QD_r, probes)
         next_probes = {}
         for (e, offset), load in zip(probes.items(), loads, strict=True):
@@ -208,22 +218,18 @@ def _probe(order, tail_s, q_c, qd_c, Q_r, QD_r, probes: dict) -> list:
 RUCKIG_REOPTIMISED = 2
 
 
-def _online_ruckig_choice(library, q_c, qd_c, qdd_c, deadline: float, best):
+def _online_ruckig_choice(library, q_c, qd_c, qdd_c, best):
     """`uct_online` with the `ruckig` segment: the shortest time-optimal
     segment to a candidate's release state, with its own q̇_r or, for the
     RUCKIG_REOPTIMISED best of those, q̇_r re-optimised in the null space."""
     timed = []
     for i in library.nearest_indices(q_c, qd_c, ONLINE_CANDIDATES):
-        if time.perf_counter() > deadline:
-            break
         q_r, qd_r = library.q_r_rad[i], library.qd_r_radps[i]
         segment = _ruckig_release(q_c, qd_c, qdd_c, q_r, qd_r)
         timed.append((_duration(segment), int(i), qd_r, segment))
     timed.sort(key=lambda x: x[0])  # stable: the nearest first among equals
     tried = [row for row in timed if row[3] is not None]
     for _, i, qd_r, _ in tried[:RUCKIG_REOPTIMISED]:
-        if time.perf_counter() > deadline:
-            break
         q_r = library.q_r_rad[i]
         basis = throw_basis("cubic", float(library.release_offset_s[i]), library.tail_s)
         qd_new = least_loaded_velocity(basis, q_c, qd_c, q_r, qd_r, iterations=6)[0]
@@ -236,19 +242,18 @@ def _online_ruckig_choice(library, q_c, qd_c, qdd_c, deadline: float, best):
 
 
 def online_choice(
-    library: ReleaseLibrary, order: str, q_c, qd_c, qdd_c, *, budget_s: float = ONLINE_BUDGET_S,
-    fallback: ReleaseChoice | None = None,
+    library: ReleaseLibrary, order: str, q_c, qd_c, qdd_c, *, fallback: ReleaseChoice | None = None,
 ) -> ReleaseChoice | None:
-    """`uct_online`: the release optimised for (q_c, q̇_c) within the budget."""
-    deadline = time.perf_counter() + budget_s
+    """`uct_online`: the release optimised for (q_c, q̇_c), or `fallback`
+    when the search finds nothing better."""
     q_c, qd_c, qdd_c = (np.asarray(x, float) for x in (q_c, qd_c, qdd_c))
     best = fallback
     if order == "ruckig":
-        return _online_ruckig_choice(library, q_c, qd_c, qdd_c, deadline, best)
+        return _online_ruckig_choice(library, q_c, qd_c, qdd_c, best)
     tail = library.tail_s
     index = library.nearest_indices(q_c, qd_c, ONLINE_CANDIDATES)
     Q_r, QD_r = library.q_r_rad[index], library.qd_r_radps[index]
-    shortest = _shortest_offsets(order, tail, q_c, qd_c, Q_r, QD_r, library.release_offset_s[index], deadline)
+    shortest = _shortest_offsets(order, tail, q_c, qd_c, Q_r, QD_r, library.release_offset_s[index])
     for k, found in enumerate(shortest):
         if found is not None:
             choice = ReleaseChoice(Q_r[k], QD_r[k], found[0], found[1], "online")
@@ -257,7 +262,7 @@ def online_choice(
     # Shorter still, with the release velocity re-optimised in the null space
     # (at most NULL_SPACE_STEPS steps of OFFSET_STEP_S).
     for _ in range(NULL_SPACE_STEPS):
-        if best is None or time.perf_counter() > deadline:
+        if best is None:
             break
         offset = _grid(best.release_offset_s - OFFSET_STEP_S)
         if offset < MIN_RELEASE_OFFSET_S:

@@ -209,7 +209,10 @@ def plan_fixed_release(
     states wins (throw within `ratio_target` of rated speed and within the
     position limits; on a tie the least trimmed, so when the target is out
     of reach, e.g. below the release speed every throw passes through, the
-    min-max release stands). One state that no single release suits would otherwise
+    min-max release stands). Each drop is solved from the last solution;
+    the sets met on the way (larger than the winner's) and the winner's own
+    are then solved again as designs of their own, so that a path rounding
+    turned to a worse optimum does not decide the release. One state that no single release suits would otherwise
     set the release for all the others, and a release that suits most
     catches is worth more than one that suits none of them well. If the
     full set is infeasible (a catch state close to a joint stop and moving
@@ -217,7 +220,10 @@ def plan_fixed_release(
     its own.
     """
     base_m, target_m = np.asarray(base_m, float), np.asarray(target_m, float)
-    rng = seeds.rng("release_starts", seed, 0)
+    def fresh_starts():
+        return seeds.rng("release_starts", seed, 0)
+
+    rng = fresh_starts()
     tail = final_offset_s - release_offset_s
     lim_q = POSITION_LIMIT_RAD - POSITION_MARGIN_RAD
     problem = ReleaseProblem(
@@ -231,7 +237,7 @@ def plan_fixed_release(
     f = speed_fraction_max
     solve = problem.solve
 
-    def multistart(states):
+    def multistart(states, rng=rng):
         best = None
         angles = np.deg2rad(np.linspace(-10, 70, 17))
         for k in range(starts):
@@ -278,6 +284,7 @@ def plan_fixed_release(
             if x is not None:
                 covered, best = covered + [state], x
     kept = (n_suited(best), best, covered)
+    trail = []  # the sets after each drop, largest first
     while len(covered) - 1 >= min_covered_fraction * len(catch_states):
         ratios = throw_speed_ratios(best[:7], best[7:14] * VELOCITY_LIMIT_RADPS, covered, release_offset_s, final_offset_s)
         if ratios.max() <= ratio_target:
@@ -287,11 +294,30 @@ def plan_fixed_release(
         if x is None:
             break
         covered, best = covered[:worst] + covered[worst + 1 :], x
+        trail.append(covered)
         suits = n_suited(best)
         if suits > kept[0]:
             kept = (suits, best, covered)
-    # The release that suits the most design states (the least trimmed on ties).
+    # Each drop was solved from the last solution, a path that rounding can
+    # turn to a worse optimum (one BLAS thread against two: a kept state's
+    # throw at 0.835 of rated speed against 0.827, and one more state
+    # dropped). The sets met on the way, largest first, solved again as
+    # designs of their own (the starts a first multistart draws), while they
+    # are larger than the kept one: the first that suits more states wins;
+    # then the kept set's own, if better and suiting as many.
+    for states in trail:
+        if len(states) <= len(kept[2]):
+            break
+        x = multistart(states, fresh_starts())
+        if x is not None and n_suited(x) > kept[0]:
+            kept = (n_suited(x), x, states)
+            break
     suits, best, covered = kept
+    if len(covered) < len(catch_states):
+        again = multistart(covered, fresh_starts())
+        if again is not None and again[14] < best[14] and n_suited(again) >= suits:
+            best = again
+    # The release that suits the most design states (the least trimmed on ties).
     q_r, qd_r = best[:7], best[7:14] * VELOCITY_LIMIT_RADPS
     q_f, qd_f = final_state(q_r, qd_r, tail)
     return FixedRelease(
