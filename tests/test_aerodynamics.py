@@ -193,7 +193,9 @@ def test_the_throw_is_planned_from_the_state_measured_that_much_earlier():
     """Dynamic fidelity: q_c is the joint state exactly `state_delay_s` before
     t_c, as the trace sampled it, and the recorded error is the distance to the state at t_c."""
     delay_s = 0.010
-    _, rec, trace = _trial(f"{{simulation: {{fidelity: dynamic}}, throw: {{state_delay_s: {delay_s}}}}}")
+    dynamic_gt = "simulation: {fidelity: dynamic}, perception: {mode: ground_truth}"  # the ball's perception is not the point
+    text = f"{{{dynamic_gt}, throw: {{state_delay_s: {delay_s}}}}}"
+    _, rec, trace = _trial(text)
     t, q, qd = np.asarray(trace["t_s"]), np.asarray(trace["q_rad"]), np.asarray(trace["qd_radps"])
     then = int(np.argmin(np.abs(t - (rec["t_c_s"] - delay_s))))
     now = int(np.argmin(np.abs(t - rec["t_c_s"])))
@@ -207,7 +209,8 @@ def test_the_throw_is_planned_from_the_state_measured_that_much_earlier():
 
 def test_state_noise_is_drawn_from_the_trial_seed():
     sigma = 0.002
-    text = f"{{simulation: {{fidelity: dynamic}}, throw: {{state_noise_position_std_rad: {sigma}}}}}"
+    dynamic_gt = "simulation: {fidelity: dynamic}, perception: {mode: ground_truth}"  # the noise is on the t_c joint state
+    text = f"{{{dynamic_gt}, throw: {{state_noise_position_std_rad: {sigma}}}}}"
     _, a, _ = _trial(text, 301)
     _, b, _ = _trial(text, 301)
     _, c, _ = _trial(text, 302)

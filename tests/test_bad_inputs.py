@@ -106,11 +106,11 @@ CASES = [
 
 @pytest.fixture(scope="module")
 def good_run(tmp_path_factory):
-    """Two real trials (ground truth) as run_experiment lays them out."""
+    """Two real trials (ground truth, state-written: about 1 s each) as run_experiment lays them out."""
     from catchthrow.runner.experiment import run_experiment
 
     out = tmp_path_factory.mktemp("good") / "run"
-    scenario = load_scenario(scenario_text="perception: {mode: ground_truth}")
+    scenario = load_scenario(scenario_text="{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}")
     run_experiment(scenario, trials=2, base_seed=300, workers=0, out_dir=out, progress=False)
     return out
 

@@ -102,12 +102,13 @@ def test_a_wide_launcher_waits_where_more_of_its_launches_are_catchable(scenario
 
     wide = height_scenario(scenario, CoverageGrid(), 1.0)
     launches = [nominal_launch(wide)] + [draw_launch(wide, 10_000 + k) for k in range(design_module.DESIGN_SAMPLES)]
-    # The first three candidates of the eight the design tries, scored once
-    # (about 15 s; all eight score [5, 8, 12, 4, 5, 11, 11, 3] of 25, in about
-    # 40 s). choose_ready_posture is best_ready_posture of the scores.
-    monkeypatch.setattr(design_module, "READY_CANDIDATES", 3)
+    # The first two candidates of the eight the design tries, scored once
+    # (about 10 s; all eight score [5, 8, 12, 4, 5, 11, 11, 3] of 25, in about
+    # 40 s): the nominal path's posture and one that catches more launches.
+    # choose_ready_posture is best_ready_posture of the scores.
+    monkeypatch.setattr(design_module, "READY_CANDIDATES", 2)
     candidates, scores = design_module.ready_posture_scores(wide, launches)
-    assert len(candidates) == 3
+    assert len(candidates) == 2
     chosen = design_module.best_ready_posture(candidates, scores)
     k = next(i for i, q in enumerate(candidates) if np.array_equal(q, chosen))
     assert scores[k] == max(scores) > scores[0]

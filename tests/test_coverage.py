@@ -14,13 +14,16 @@ CLI = [sys.executable, "-m", "catchthrow.cli", "coverage"]
 # is then the default scenario, whose design the suite has already made.
 SMALL_GRID = ["--muzzle_heights_m", "1.0", "--speeds_mps", "6.0,6.6", "--elevations_deg", "21,26",
               "--azimuths_deg", "6,12"]
+# Ground truth in the state-written fidelity: the command and its planner-beside-oracle records are
+# what is checked here, not the physics (about 1 s a trial).
+CHEAP_TRIALS = "{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}"
 
 
 @pytest.fixture(scope="module")
 def coverage_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("coverage") / "cov"
     done = subprocess.run(
-        CLI + SMALL_GRID + ["--scenario_text", "perception: {mode: ground_truth}", "--workers", "2", "--out", str(out)],
+        CLI + SMALL_GRID + ["--scenario_text", CHEAP_TRIALS, "--workers", "1", "--out", str(out)],
         capture_output=True, text=True, timeout=900,
     )
     assert done.returncode == 0, done.stderr[-2000:]

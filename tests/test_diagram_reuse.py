@@ -22,7 +22,8 @@ def _measured(record: dict) -> str:
 
 @pytest.mark.parametrize(
     "scenario_text",
-    ["perception: {mode: camera}", "perception: {mode: ground_truth}", "simulation: {fidelity: dynamic}"],
+    # The default fidelity is the dynamic one: the camera and ground truth there, and the camera state-written.
+    ["perception: {mode: camera}", "perception: {mode: ground_truth}", "simulation: {fidelity: kinematic}"],
 )
 def test_a_trial_on_the_reused_diagram_is_the_trial_on_a_new_one(scenario_text):
     scenario = load_scenario(scenario_name="default", scenario_text=scenario_text)

@@ -493,6 +493,16 @@ def test_sigkill_mid_run_then_resume(reference, scenario, tmp_path):
     assert _stripped(tmp_path) == _stripped(reference[0])  # same as the uninterrupted run
 
 
+def _live_processes_after(pgid: int, timeout_s: float) -> list[int]:
+    """The processes of the group still running `timeout_s` from now, or none
+    as soon as none runs (a group with no process left gets no new one: only a
+    member could start it)."""
+    deadline = time.monotonic() + timeout_s
+    while (alive := _live_processes_in_group(pgid)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return alive
+
+
 def _live_processes_in_group(pgid: int) -> list[int]:
     """Processes of a process group that still run (zombies waiting for a reaper do not)."""
     alive = []
@@ -518,8 +528,7 @@ def test_workers_die_with_a_sigkilled_parent_and_the_run_resumes(reference, scen
         assert len(_live_processes_in_group(pgid)) >= 3  # the parent, two workers (and the tracker)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
-        time.sleep(5.0)
-        survivors = _live_processes_in_group(pgid)
+        survivors = _live_processes_after(pgid, 5.0)
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(pgid, signal.SIGKILL)
@@ -553,8 +562,11 @@ def test_ctrl_c_stops_cleanly_and_leaves_a_valid_file(scenario, tmp_path):
 @pytest.mark.slow
 def test_real_trials_sigkill_resume_and_worker_count_give_the_same_records(tmp_path):
     """The real CLI on real trials: killed mid-run with SIGKILL and re-run
-    (2 workers) ends with the same records as an uninterrupted 1-worker run."""
-    n = 6
+    (2 workers) ends with the same records as an uninterrupted 1-worker run.
+    The default scenario (dynamic, camera: a worker of two renders on one
+    thread, the lone worker on two). Four seeds: killed after two lines, the
+    other two are mid-trial, and the re-run runs them on both workers."""
+    n = 4
     cli = [sys.executable, "-m", "catchthrow.cli", "experiment", "--scenario_name", "default",
            "--trials", str(n), "--seed", "300"]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(SRC_DIR), os.environ.get("PYTHONPATH", "")]))
@@ -584,16 +596,15 @@ def test_ctrl_c_of_the_cli_says_one_line_and_no_traceback(tmp_path):
     saved, no traceback (not even the pool thread's at shutdown), workers gone."""
     exe = Path(sys.executable).with_name("catchthrow")
     proc = subprocess.Popen(
-        [str(exe), "experiment", "--scenario_text", "perception: {mode: ground_truth}", "--trials", "40",
-         "--workers", "2", "--out", str(tmp_path / "run")],
+        [str(exe), "experiment", "--scenario_text", "{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}",
+         "--trials", "40", "--workers", "2", "--out", str(tmp_path / "run")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
     )
     try:
         _wait_for_lines(tmp_path / "run" / "trials.jsonl", 2, proc, timeout_s=300)
         os.kill(proc.pid, signal.SIGINT)
         out, err = proc.communicate(timeout=30)
-        time.sleep(2.0)
-        survivors = _live_processes_in_group(proc.pid)
+        survivors = _live_processes_after(proc.pid, 2.0)
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)

@@ -504,7 +504,10 @@ SCENE_TIMEOUT_S = 90.0
 
 
 @pytest.mark.browser
-@pytest.mark.parametrize("source", ["synthetic", "trial_command_seed_300"])
+@pytest.mark.parametrize(
+    # The real trial's replay comes from conftest's `cli_trial_300`: on the xdist worker that makes it (conftest).
+    "source", ["synthetic", pytest.param("trial_command_seed_300", marks=pytest.mark.xdist_group("cli_trial_300"))]
+)
 def test_replay_renders_in_headless_chromium(source, request, tmp_path):
     """The synthetic trial's replay, and the one `catchthrow trial --seed 300
     --html` wrote from a real simulated trial."""

@@ -1,7 +1,8 @@
 """The Ray backend on a real local Ray instance, with real trials
-(ground-truth perception, about 1 s each): the same records and traces as the
-local backend, and a worker SIGKILLed mid-trial costing that trial a retry,
-never a duplicate, a lost line or a sim_error.
+(ground-truth perception in the state-written fidelity, about 1 s each: what
+is checked is the backend, not the physics): the same records and traces as
+the local backend, and a worker SIGKILLed mid-trial costing that trial a
+retry, never a duplicate, a lost line or a sim_error.
 
 Each test starts its own Ray instance (no fixed ports: Ray picks free ones,
 so tests can run side by side under pytest-xdist) and shuts it down.
@@ -29,11 +30,11 @@ from catchthrow.runner.rundir import RunDir
 
 ray = pytest.importorskip("ray", reason="the ray extra (make installs it: pip install -e '.[dev,ray]')")
 
-GROUND_TRUTH = "perception: {mode: ground_truth}"
+GROUND_TRUTH = "{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}"
 SWEEP = f"""\
 name: ray_test
 scenario_text: "{GROUND_TRUTH}"
-trials: 3
+trials: 2
 seed: 300
 cells:
   - {{label: uct}}
@@ -49,18 +50,22 @@ def no_ray_left_running():
         ray.shutdown()
 
 
-def test_ray_sweep_gives_the_local_backends_records_and_traces(tmp_path):
+def test_ray_sweep_gives_the_local_backends_records_and_traces(tmp_path, monkeypatch):
+    # The local workers with OpenBLAS's default threads (conftest pins one), Ray's with one (Ray sets
+    # OMP_NUM_THREADS=1): the same records across BLAS thread counts too.
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     sweep_file = tmp_path / "sweep.yaml"
     sweep_file.write_text(SWEEP)
     local, on_ray = tmp_path / "local", tmp_path / "ray"
-    assert main(["sweep", str(sweep_file), "--out", str(local), "--workers", "2"]) == 0
+    # The local backend on one worker (its records do not depend on the worker count: test_experiment.py).
+    assert main(["sweep", str(sweep_file), "--out", str(local), "--workers", "1"]) == 0
     assert main(["sweep", str(sweep_file), "--out", str(on_ray), "--workers", "2", "--backend", "ray"]) == 0
     assert not ray.is_initialized()  # the instance the backend started is shut down
     for label in ("uct", "sequential"):
         a, b = RunDir(local / "cells" / label), RunDir(on_ray / "cells" / label)
         assert a.scenario_text() == b.scenario_text()
         records_a, records_b = a.checked_records(), b.checked_records()
-        assert [r.seed for r in records_b] == [300, 301, 302]
+        assert [r.seed for r in records_b] == [300, 301]
         assert [strip_wall_clock(r.to_json_dict()) for r in records_b] == [
             strip_wall_clock(r.to_json_dict()) for r in records_a
         ]

@@ -38,6 +38,8 @@ from catchthrow.reporting.summary import compare, summarize
 from catchthrow.runner.rundir import RunDir
 
 TARGET = (1.3, 0.0, 0.0)
+# The real runs below: ground truth in the state-written fidelity (the report, not the physics, is checked).
+GROUND_TRUTH_KINEMATIC = "{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}"
 TOL = 0.041
 T_PRE_GRASP_S = 0.1  # when every hand-made trial's PRE_GRASP begins
 
@@ -320,7 +322,8 @@ def test_report_draws_the_representative_trial_from_a_real_run(tmp_path):
     from catchthrow.config import load_scenario
     from catchthrow.runner.experiment import run_experiment
 
-    scenario = load_scenario(scenario_name="default")
+    # Ground truth, state-written: the report is what is checked here, not the physics (about 1 s a trial).
+    scenario = load_scenario(scenario_name="default", scenario_text=GROUND_TRUTH_KINEMATIC)
     run_experiment(scenario, trials=3, base_seed=300, workers=0, out_dir=tmp_path, progress=False)
     records = {r.seed: r for r in load_records(tmp_path)}
     md = write_report(tmp_path).read_text()
@@ -546,7 +549,7 @@ def test_side_by_side_of_real_runs_draws_both_planners_and_the_sweep(tmp_path):
     from catchthrow.config import load_scenario, with_overrides
     from catchthrow.runner.experiment import run_experiment
 
-    base = with_overrides(load_scenario(scenario_name="default"), perception={"mode": "ground_truth"})
+    base = load_scenario(scenario_name="default", scenario_text=GROUND_TRUTH_KINEMATIC)  # about 1 s a trial
     runs = {
         "uct": base,
         "seq_300": with_overrides(base, throw={"planner": "sequential", "sequential_rest_s": 0.3}),

@@ -7,14 +7,15 @@
 * the station's and the controller's plants use the package's one gravity;
 * the throw-design cache key covers every scenario value the design reads:
   the slow tests run the design on a scenario that records each value read
-  and check that perturbing any of them changes the key, and that a design
-  made for a bigger ball lands on the target raised by its radius.
+  (the default scenario's design computed afresh, conftest's
+  `fresh_default_design`, shared with test_shipped_designs) and check that
+  perturbing any of them changes the key, and that a design made for a
+  bigger ball lands on the target raised by its radius.
 """
 
 from __future__ import annotations
 
 import copy
-import dataclasses as dc
 
 import numpy as np
 import pytest
@@ -23,6 +24,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from catchthrow.config import Scenario, load_scenario
 from catchthrow.flight.gravity import GRAVITY_MPS2
+from catchthrow.planning import design as design_module
 from catchthrow.planning.design import NOT_DESIGN_INPUTS, compute_design, design_key, scenario_values
 from catchthrow.planning.throw_design import ThrowDesign
 from catchthrow.robot import kinematics
@@ -191,54 +193,24 @@ def test_every_keyed_value_changes_the_key_and_no_other_does(default_scenario):
         assert changed != _excluded(path), path
 
 
-def _recording_class(cls, prefix: str, reads: set):
-    names = {f.name for f in dc.fields(cls)}
-
-    def __getattribute__(self, name):
-        value = object.__getattribute__(self, name)
-        if name in names and not dc.is_dataclass(value):
-            reads.add(f"{prefix}.{name}" if prefix else name)
-        return value
-
-    return type(cls.__name__, (cls,), {"__getattribute__": __getattribute__})
-
-
-def _recording(scenario: Scenario, reads: set) -> Scenario:
-    """A copy of `scenario` (and of each section) that adds the dotted path
-    of every leaf value read to `reads` — through methods such as
-    `landing_aim_m()` too, since they read through `self`."""
-    out = copy.deepcopy(scenario)
-    for f in dc.fields(out):
-        section = getattr(out, f.name)
-        if dc.is_dataclass(section):
-            section.__class__ = _recording_class(type(section), f.name, reads)
-    out.__class__ = _recording_class(type(out), "", reads)
-    return out
-
-
-@pytest.fixture(scope="module")
-def big_ball_design(big_ball_scenario):
-    """The design for the 40 mm ball (a full computation, ~45 s) and every
-    scenario value it read."""
-    reads: set[str] = set()
-    design = compute_design(_recording(big_ball_scenario, reads))
-    return design, reads
-
-
 @pytest.mark.slow
-def test_every_value_the_design_reads_changes_its_key(big_ball_scenario, big_ball_design):
-    _, reads = big_ball_design
+def test_every_value_the_design_reads_changes_its_key(scenario, fresh_default_design):
+    """`scenario` is the default one the shared design was computed (and its reads recorded) on."""
+    _, reads = fresh_default_design
     assert {"ball.radius_m", "throw.order", "random_seed", "launcher.speed_mps_range"} <= reads  # the recorder works
     not_keyed = sorted(path for path in reads if _excluded(path))
     assert not not_keyed, f"planning.design.NOT_DESIGN_INPUTS lists values the design reads: {not_keyed}"
-    key = design_key(big_ball_scenario)
+    key = design_key(scenario)
     for path in sorted(reads):
-        assert design_key(_perturbed(big_ball_scenario, path)) != key, path
+        assert design_key(_perturbed(scenario, path)) != key, path
 
 
 @pytest.mark.slow
-def test_design_for_a_bigger_ball_lands_on_the_raised_target(default_scenario, big_ball_scenario, big_ball_design):
-    design, _ = big_ball_design
+def test_design_for_a_bigger_ball_lands_on_the_raised_target(default_scenario, big_ball_scenario, monkeypatch):
+    # The design for the 40 mm ball on 3 design launches besides the nominal one (all 24 take about a
+    # minute): the release it designs lands on the raised target whatever the catch states it serves.
+    monkeypatch.setattr(design_module, "DESIGN_SAMPLES", 3)
+    design = compute_design(big_ball_scenario)
     assert design_key(big_ball_scenario) != design_key(default_scenario)
     assert design.fixed_release is not None
     release = design.fixed_release.release

@@ -80,9 +80,13 @@ def _flat(design) -> np.ndarray:
 
 
 @pytest.mark.slow
-def test_the_shipped_default_design_is_what_this_code_computes(scenario):
+def test_the_shipped_default_design_is_what_this_code_computes(scenario, fresh_default_design, monkeypatch):
     ours = design_mod.load_design(scenario)  # the shipped file
-    fresh = design_mod.load_design(scenario, use_cache=False)
+    # Computed afresh by this code (conftest: one computation, shared with test_settings_reach) ...
+    fresh, _ = fresh_default_design
+    # ... which is what `use_cache=False` gives: it computes, it reads neither the shipped file nor the cache.
+    monkeypatch.setattr(design_mod, "compute_design", lambda s: fresh if s == scenario else None)
+    assert design_mod.load_design(scenario, use_cache=False) is fresh
     assert len(fresh.catch_states) == len(ours.catch_states)
     a, b = _flat(ours), _flat(fresh)
     assert a.shape == b.shape

@@ -2,9 +2,10 @@
 directory of real trials, then sweep.md and figures; resumed by the same
 command; bad input refused in one line with nothing written.
 
-Trials are real (the full Drake diagram) with ground-truth perception, about
-1 s each; the sweep is 2 cells × 2 seeds. Everything goes through
-`catchthrow.cli.main`, as a user runs it.
+Trials are real (the full Drake diagram) with ground-truth perception in the
+state-written fidelity, about 1 s each; the sweep is 2 cells × 2 seeds, run
+once (conftest puts the tests that read it on one xdist worker). Everything
+goes through `catchthrow.cli.main`, as a user runs it.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from catchthrow.runner.sweep import SweepError, cell_scenarios, load_sweep, ship
 REST_SWEEP = """\
 name: rest_test
 description: the sequential baseline at two rest times
-scenario_text: "perception: {mode: ground_truth}"
+scenario_text: "{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}"
 planner: sequential
 trials: 2
 seed: 300
@@ -54,7 +55,7 @@ def swept(tmp_path_factory) -> tuple[Path, Path]:
     sweep_file = root / "rest.yaml"
     sweep_file.write_text(REST_SWEEP)
     out = root / "out"
-    assert main(["sweep", str(sweep_file), "--out", str(out), "--workers", "2"]) == 0
+    assert main(["sweep", str(sweep_file), "--out", str(out), "--workers", "1"]) == 0
     return sweep_file, out
 
 
@@ -66,7 +67,7 @@ def test_each_cell_is_a_run_directory_of_its_setting(swept):
         run = RunDir(out / "cells" / label)
         scenario = run.scenario()
         assert scenario.throw.planner == "sequential" and scenario.throw.sequential_rest_s == rest_s
-        assert scenario.perception.mode == "ground_truth"
+        assert scenario.perception.mode == "ground_truth" and scenario.simulation.fidelity == "kinematic"
         records = run.checked_records()
         assert [r.seed for r in records] == SEEDS
         for rec in records:
@@ -100,7 +101,7 @@ def test_the_same_command_resumes_without_running_a_trial(swept, capsys):
     sweep_file, out = swept
     before = {label: (out / "cells" / label / "trials.jsonl").read_bytes() for label in LABELS}
     capsys.readouterr()
-    assert main(["sweep", str(sweep_file), "--out", str(out), "--workers", "2"]) == 0
+    assert main(["sweep", str(sweep_file), "--out", str(out), "--workers", "1"]) == 0
     printed = capsys.readouterr().out
     assert printed.count("0 run now, 2 resumed") == 2, printed
     assert {label: (out / "cells" / label / "trials.jsonl").read_bytes() for label in LABELS} == before
@@ -260,5 +261,5 @@ def test_the_resolved_sweep_file_is_itself_the_same_sweep(swept, capsys):
     resolved = (out / "sweep.yaml").read_text()
     assert sweep_from_yaml(resolved, "resolved").document() == yaml.safe_load(resolved)
     capsys.readouterr()
-    assert main(["sweep", str(out / "sweep.yaml"), "--out", str(out), "--workers", "2"]) == 0
+    assert main(["sweep", str(out / "sweep.yaml"), "--out", str(out), "--workers", "1"]) == 0
     assert capsys.readouterr().out.count("0 run now, 2 resumed") == 2
