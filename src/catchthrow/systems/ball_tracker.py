@@ -10,7 +10,7 @@ and reaches the estimator `processing_delay_s` later. The prediction
 (least-squares ballistic state, gravity known) is published once
 `min_detections` measurements have arrived and its predicted position 0.3 s
 ahead is within `usable_position_std_m`; after that it is updated with every
-measurement. The grasp selector and planner see only what is published.
+measurement (perception/ball_track.py, every tracker's back end). The grasp selector and planner see only what is published.
 
 Inputs: `point_cloud` (PointCloud, world frame, XYZ + RGB), `fsm` (FsmState).
 Output: `prediction` (BallPrediction with covariance, or None).
@@ -29,14 +29,12 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from catchthrow import seeds
 from catchthrow.config import Perception
 from catchthrow.perception import ball_estimation as perception
+from catchthrow.perception import ball_track
+from catchthrow.perception.ball_track import OUTLIER_DISTANCE_M, USABLE_HORIZON_S  # noqa: F401  (re-exported)
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.planning.prediction import BallPrediction
 from catchthrow.systems.trial_seed import TrialSeedParameter
 
-# A prediction must be this certain this far ahead before the arm acts on it.
-USABLE_HORIZON_S = 0.3
-# A detection this far from the current prediction is an outlier.
-OUTLIER_DISTANCE_M = 0.15
 # Floor on one measurement's σ (sphere-fit bias, tessellation).
 MIN_MEASUREMENT_SIGMA_M = 1e-3
 
@@ -139,28 +137,21 @@ class CameraBallTracker(LeafSystem):
         arrived = [m for m in s.pending if m[3] <= t + 1e-9]
         if not arrived:
             return s
-        measurements, outliers = list(s.measurements), s.outliers
-        for t_exp, p, sigma, _ in arrived:
-            if s.prediction is not None and np.linalg.norm(s.prediction.position(t_exp) - p) > OUTLIER_DISTANCE_M:
-                outliers += 1
-                continue
-            measurements.append((t_exp, p, sigma))
-        s = replace(
-            s, pending=tuple(m for m in s.pending if m[3] > t + 1e-9), measurements=tuple(measurements), outliers=outliers
+        track = ball_track.deliver(
+            ball_track.Track(s.measurements, s.prediction, s.outliers, s.t_first_prediction_s),
+            [m[:3] for m in arrived],
+            t,
+            min_detections=self._cfg.min_detections,
+            usable_position_std_m=self._cfg.usable_position_std_m,
+            drag_per_m=self._drag_per_m,
         )
-        estimate = perception.BallisticEstimator(list(measurements), drag_per_m=self._drag_per_m).estimate()
-        if estimate is None:
-            return s
-        t_ref, p0, v0, cov = estimate
-        usable = len(measurements) >= self._cfg.min_detections and (
-            perception.BallisticEstimator.position_std_at(cov, USABLE_HORIZON_S) <= self._cfg.usable_position_std_m
-        )
-        if s.prediction is None and not usable:
-            return s
         return replace(
             s,
-            prediction=BallPrediction(t0_s=t_ref, p0_m=p0, v0_mps=v0, covariance=cov, drag_per_m=self._drag_per_m),
-            t_first_prediction_s=t if s.t_first_prediction_s is None else s.t_first_prediction_s,
+            pending=tuple(m for m in s.pending if m[3] > t + 1e-9),
+            measurements=track.measurements,
+            outliers=track.outliers,
+            prediction=track.prediction,
+            t_first_prediction_s=track.t_first_prediction_s,
         )
 
     # --- outputs ------------------------------------------------------------
