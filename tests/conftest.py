@@ -165,7 +165,7 @@ def _xdist_group(item) -> str | None:
 
 # Files of long cases that are not marked `slow` (make test-fast runs them):
 # each of their cases runs processes or trials for ten seconds or more.
-LONG_FILES = frozenset({"test_examples.py", "test_ray_backend.py", "test_diagram_reuse.py"})
+LONG_FILES = frozenset({"test_examples.py", "test_ray_backend.py", "test_diagram_reuse.py", "test_hil.py"})
 
 
 # The longest of them (half a minute to a minute and more each) go first of all.

@@ -8,6 +8,8 @@ Commands:
   sweep         one experiment per setting (a grid or a list of scenario overrides), with a report
   sweep-report  the sweep's report again, from its directory
   coverage      the catch planner against the catchability oracle over a launcher grid
+  station, controller, hil   the planner as a controller behind the iiwa's and WSG 50's LCM drivers,
+                the simulated hardware, and both as two processes (docs/hardware.md)
 
 Scenarios: --scenario_file F (a YAML file of named scenarios), --scenario_name
 N (default: the shipped `default`), --scenario_text 'YAML' (inline overrides).
@@ -45,7 +47,7 @@ FLAG_FOR_FIELD = {
 
 
 # Wall time of one trial on one core, roughly (docs/performance.md; dynamic about twice).
-ROUGH_TRIAL_WALL_S = {"camera": 4.0, "ground_truth": 1.5}
+ROUGH_TRIAL_WALL_S = {"camera": 4.0, "ground_truth": 1.5, "mocap": 1.5}
 
 
 def _output_path(flag: str, path: str | Path, *, directory: bool) -> Path:
@@ -320,6 +322,57 @@ def cmd_coverage(args) -> int:
     return 0
 
 
+def _hardware_scenario(args):
+    """The scenario for the station and the controller: the dynamic fidelity, a motion-capture ball."""
+    if getattr(args, "resolved_scenario", None):
+        from catchthrow.config import scenario_from_yaml
+
+        return scenario_from_yaml(Path(args.resolved_scenario).read_text())
+    return _scenario(args, simulation={"fidelity": "dynamic"}, perception={"mode": "mocap"})
+
+
+def _trial_count(args) -> None:
+    """--trials, --seed, --realtime_rate and --wsg_period_s of `station` and `hil`, in range."""
+    if not 0.0 <= args.realtime_rate <= 10.0:
+        raise BadInput(f"--realtime_rate: {args.realtime_rate} is out of range (allowed: 0 to 10; 0: as fast as it goes)")
+    if not 0.0005 <= args.wsg_period_s <= 1.0:
+        raise BadInput(f"--wsg_period_s: {args.wsg_period_s} is out of range (allowed: 0.0005 to 1 s)")
+    if not 1 <= args.trials <= 10_000:
+        raise BadInput(f"--trials: {args.trials} is out of range (allowed: 1 to 10000)")
+    if args.seed + args.trials - 1 >= 2**31:
+        raise BadInput(f"--seed: {args.seed} with --trials {args.trials} runs seeds past 2**31-1")
+
+
+def cmd_station(args) -> int:
+    from catchthrow.hardware.commands import station_command
+
+    _trial_count(args)
+    out = _output_path("--out", args.out, directory=True)
+    try:
+        return station_command(_hardware_scenario(args), out, lcm_url=args.lcm_url, trials=args.trials, seed=args.seed,
+                               realtime_rate=args.realtime_rate, wsg_period_s=args.wsg_period_s)
+    except ValueError as e:
+        raise BadInput(str(e).splitlines()[0]) from None
+
+
+def cmd_controller(args) -> int:
+    from catchthrow.hardware.commands import controller_command
+
+    return controller_command(_hardware_scenario(args), lcm_url=args.lcm_url, wsg_schedule=args.wsg_schedule,
+                              max_wall_s=args.max_wall_s)
+
+
+def cmd_hil(args) -> int:
+    from catchthrow.hardware.commands import hil_command
+
+    _trial_count(args)
+    out = _output_path("--out", args.out, directory=True)
+    scenario = _scenario(args, simulation={"fidelity": "dynamic"}, perception={"mode": "mocap"},
+                         throw={"planner": args.planner})
+    return hil_command(scenario, out, trials=args.trials, seed=args.seed, realtime_rate=args.realtime_rate,
+                       wsg_schedule=args.wsg_schedule, wsg_period_s=args.wsg_period_s)
+
+
 def cmd_report(args) -> int:
     import logging
 
@@ -407,6 +460,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--out", required=True, help="output directory (one run directory per muzzle height)")
     p.set_defaults(func=cmd_coverage)
+
+    from catchthrow.hardware.commands import add_hardware_parsers
+
+    add_hardware_parsers(sub, scenario_flags=_add_scenario_flags, seed=_seed,
+                         run={"station": cmd_station, "controller": cmd_controller, "hil": cmd_hil})
 
     p = sub.add_parser("report", help="write report.md and figures for a run")
     p.add_argument("run_dir")

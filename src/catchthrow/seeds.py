@@ -18,7 +18,8 @@ reordering changes every record):
 - `design_selector`: the grasp selector's draws for the offline design's launches;
 - `release_starts`: the release optimisers' random starts (feasibility, design);
 - `t_c_state_noise`: the noise on the joint state the throw is planned from
-  (`throw.state_noise_*`), once per trial.
+  (`throw.state_noise_*`), once per trial;
+- `mocap_noise`: the motion-capture noise, per frame (perception/mocap.py).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 
 CONSUMERS = (
     "launcher", "grasp_selector", "camera_noise", "tactile_noise", "design_selector", "release_starts", "t_c_state_noise",
+    "mocap_noise",
 )
 
 

@@ -361,8 +361,11 @@ class Perception:
 
     Args:
         mode: "camera" (render → point cloud → detection → ballistic
-            estimate; the paper's) or "ground_truth" (the true ball state,
-            `delay_s` late; for fast sweeps).
+            estimate; the paper's), "ground_truth" (the true ball state,
+            `delay_s` late; for fast sweeps) or "mocap" (a motion-capture
+            stream of the ball's centre → ballistic estimate: what a lab
+            with a tracker feeds the hardware controller, and what
+            `catchthrow hil` runs).
         delay_s: ground_truth only: latency of the delivered state.
         camera_position_m, camera_look_at_m: the RGB-D camera's pose (world;
             beside the flight path, seeing launcher and catch zone).
@@ -377,9 +380,14 @@ class Perception:
         model_drag: the predictor knows the ball's drag (`flight.drag`'s
             model): it fits and flies its estimate under gravity and drag
             rather than by eq. (11). It knows nothing of spin.
+        mocap_rate_hz, mocap_latency_s, mocap_noise_std_m: mocap only: the
+            frame rate, the time from a frame's exposure to its arrival at
+            the estimator, and the Gaussian noise on each axis of the
+            measured centre (chosen as the order of an optical tracker with
+            markers on the ball: a few hundred Hz, a few ms, about 1 mm).
     """
 
-    mode: str = one_of("camera", "ground_truth")
+    mode: str = one_of("camera", "ground_truth", "mocap")
     delay_s: float = bounded(0.030, 0.0, 0.5, "s")
     camera_position_m: list[float] = vector3([1.7, -3.0, 1.5], "m")
     camera_look_at_m: list[float] = vector3([1.7, 0.4, 0.9], "m")
@@ -392,6 +400,9 @@ class Perception:
     min_detections: int = bounded(4, 2, 100)
     usable_position_std_m: float = bounded(0.02, 0.0, 1.0, "m", low_open=True)
     model_drag: bool = switch(False)
+    mocap_rate_hz: float = bounded(250.0, 10.0, 2000.0, "Hz")
+    mocap_latency_s: float = bounded(0.005, 0.0, 0.5, "s")
+    mocap_noise_std_m: float = bounded(0.001, 0.0, 0.05, "m")
 
 
 @dc.dataclass

@@ -133,6 +133,9 @@ NOT_DESIGN_INPUTS = frozenset(
         "perception.depth_noise_std_m",
         "perception.min_detections",
         "perception.usable_position_std_m",
+        "perception.mocap_rate_hz",
+        "perception.mocap_latency_s",
+        "perception.mocap_noise_std_m",
         "controller",
         "simulation",
     }

@@ -32,6 +32,8 @@ class FailureReason(str, enum.Enum):
     MISSED_GRASP = "missed_grasp"  # confirmed from the estimate, but the true ball was ≥ ε_c from the hand
     LANDING_ERROR = "landing_error"  # landed farther from the target than the tolerance
     SIM_ERROR = "sim_error"  # the simulator raised, the worker died, or no terminal state in time
+    # hardware-in-the-loop: the controller's commands stopped mid-trial and the driver held position
+    CONTROLLER_LOST = "controller_lost"
 
     def __str__(self) -> str:
         # f-strings and str() give the plain value (as the bare strings did).

@@ -145,7 +145,7 @@ class FsmState:
 def close_lead_s(scenario) -> float:
     """How long the fingers take from the pre-closed opening to the ball's
     surface, each at `finger_speed_mps`: closing starts this long before the
-    predicted ball passes the finger tips (`_closing_time_s`)."""
+    predicted ball passes the finger tips (`closing_time_s`)."""
     g = scenario.gripper
     return (g.preclose_width_m - 2 * scenario.ball.radius_m) / 2 / g.finger_speed_mps
 
@@ -300,7 +300,7 @@ def _dynamic_grasp(
         if settings.close_trigger == "proximity":
             start = closest_m < settings.epsilon_c_m  # eq. (1), from the pre-closed opening
         else:
-            start = isinstance(plan, CatchPlan) and t >= _closing_time_s(plan, observed, settings) - 1e-9
+            start = isinstance(plan, CatchPlan) and t >= closing_time_s(plan, observed, settings) - 1e-9
         if start:
             fsm = replace(fsm, t_close_s=t)
         return fsm, False
@@ -374,7 +374,7 @@ def _clear_release(fsm: FsmState, t: float, settings: FsmSettings) -> FsmState:
     return replace(fsm, throw=cleared, release_clearance=clearance, release_turn_rad=turn_rad)
 
 
-def _closing_time_s(plan: CatchPlan, observed: Observations, settings: FsmSettings) -> float:
+def closing_time_s(plan: CatchPlan, observed: Observations, settings: FsmSettings) -> float:
     """When the fingers start closing: `close_lead_s` (pre-closed opening to
     the ball's surface) before the predicted ball centre passes the finger
     tips, which is (tip − p_GB) / v_rel before the intercept, v_rel the

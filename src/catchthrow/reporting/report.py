@@ -21,13 +21,15 @@ paired cycle-time difference with a 95 % t-interval, the reduction in %, and
 success / catch / throw rates with 95 % Wilson intervals.
 
 The sections are written by their own modules: `header`, `tables`,
-`landing`, `representative` and `side_by_side`; this one puts them in order.
+`landing`, `representative`, `side_by_side` and, for a hardware-in-the-loop
+run, `hardware`; this one puts them in order.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from catchthrow.reporting.hardware import hardware_section
 from catchthrow.reporting.header import header_lines, run_label, tolerance_m
 from catchthrow.reporting.landing import landing_scatter, residual_lines
 from catchthrow.reporting.representative import representative_section
@@ -88,6 +90,7 @@ def write_report(run_dir: str | Path, *, vs=None) -> Path:
     lines += perception_table(s)
     lines += ["", "## Table 5: failure classification", ""]
     lines += table5(s)
+    lines += [""] + hardware_section(run)
 
     landing_scatter([(run_label(run.path, scen, records), records)], tol_m, run.file(SCATTER_FILE))
     lines += ["", "## Landing scatter", "", f"![Landing points relative to the target]({SCATTER_FILE})", ""]

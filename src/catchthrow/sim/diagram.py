@@ -7,7 +7,8 @@ simulator callback (sim/monitor.py), as in the paper.
 
 With `perception.mode: camera` the RGB-D camera → point cloud → ball tracker
 chain (systems/camera.py, systems/ball_tracker.py) is the predictor; with
-`ground_truth` the true ball state is delivered `delay_s` late. The plant's
+`mocap` a motion-capture stream of the ball's centre (systems/mocap_tracker.py);
+with `ground_truth` the true ball state is delivered `delay_s` late. The plant's
 ball state feeds the ground-truth predictor and nothing else: the grasp
 selector and the planner see the ball only through the published prediction
 (the monitor, the trace and the metrics read the truth, outside the diagram).
@@ -41,6 +42,7 @@ from catchthrow.systems.camera import Camera, add_camera
 from catchthrow.systems.camera_scene import add_camera_scene
 from catchthrow.systems.grasp_selector import GraspSelector
 from catchthrow.systems.gripper_controller import GripperController
+from catchthrow.systems.mocap_tracker import MocapBallTracker
 from catchthrow.systems.payload_switch import PayloadSwitch
 from catchthrow.systems.planner import REFERENCE_SIZES, MotionPlanner
 from catchthrow.systems.station import Station, add_station
@@ -51,7 +53,7 @@ from catchthrow.systems.tactile_sensor import FingerTactileSensor
 class CatchThrowDiagram:
     diagram: Diagram
     station: Station
-    predictor: GroundTruthBallPredictor | CameraBallTracker
+    predictor: GroundTruthBallPredictor | CameraBallTracker | MocapBallTracker
     selector: GraspSelector
     planner: MotionPlanner
     controller: InverseDynamicsController
@@ -149,6 +151,14 @@ def build_diagram(
             ),
         )
         builder.Connect(camera.to_point_cloud.point_cloud_output_port(), predictor.GetInputPort("point_cloud"))
+    elif P.mode == "mocap":
+        predictor = builder.AddNamedSystem(
+            "ball_trajectory_predictor",
+            MocapBallTracker(
+                perception_cfg=P, step_s=dt, seed=(scenario.random_seed, trial_seed), drag_per_m=predictor_drag_per_m
+            ),
+        )
+        builder.Connect(plant.get_state_output_port(station.ball), predictor.GetInputPort("ball_state"))
     else:
         predictor = builder.AddNamedSystem(
             "ball_trajectory_predictor", GroundTruthBallPredictor(delay_s=P.delay_s, period_s=dt, drag_per_m=predictor_drag_per_m)
@@ -165,7 +175,7 @@ def build_diagram(
             throw_speed_ratio=throw_planner.speed_ratio(),
             confirmation_delay_s=DYNAMIC_CONFIRMATION_DELAY_S if scenario.simulation.fidelity == "dynamic" else 0.0,
             step_s=dt,
-            retry_after_no_catch=P.mode == "camera",
+            retry_after_no_catch=P.mode in ("camera", "mocap"),
             # The dynamic fidelity's controller tracks the reference and can
             # overshoot it: its rescue keeps the Hermite catches' margin.
             rescue_speed_fraction_max=(
@@ -178,7 +188,7 @@ def build_diagram(
     )
     builder.Connect(predictor.GetOutputPort("prediction"), selector.GetInputPort("prediction"))
     seeded = [selector]
-    if camera is not None:
+    if P.mode in ("camera", "mocap"):
         seeded.append(predictor)
 
     planner = builder.AddNamedSystem(
@@ -203,7 +213,7 @@ def build_diagram(
     builder.Connect(plant.get_state_output_port(station.iiwa), planner.GetInputPort("iiwa_state"))
     # The fingers' measured joint state: what the hand senses (the dynamic grasp confirmation).
     builder.Connect(plant.get_state_output_port(station.wsg), planner.GetInputPort("wsg_state"))
-    if camera is not None:
+    if P.mode in ("camera", "mocap"):
         builder.Connect(planner.GetOutputPort("fsm"), predictor.GetInputPort("fsm"))
     if scenario.simulation.fidelity == "dynamic":
         # Where the finger pads feel the held ball: the release trim's input.

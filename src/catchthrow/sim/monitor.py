@@ -117,9 +117,18 @@ class MonitorOutcome:
 
 
 class SimulationMonitor:
-    def __init__(self, simulator, handles, scenario):
+    """`handles`: the diagram's (`diagram`, `station`, `torque_command`,
+    `planner`). `fsm_of(root_context)`: where the planner's FSM comes from
+    (default: the diagram's planner; the hardware station's is the
+    controller's, received over LCM). `t0_s`: the launch time in the
+    simulator's clock (the trace and the events are in the trial's time,
+    from the launch)."""
+
+    def __init__(self, simulator, handles, scenario, *, fsm_of=None, t0_s: float = 0.0):
         self._sim = simulator
         self._h = handles
+        self._fsm_of = fsm_of or (lambda root: handles.planner.fsm(handles.planner.GetMyContextFromRoot(root)))
+        self._t0_s = float(t0_s)
         self._s = scenario
         self._plant = handles.station.plant
         self._trace = {k: [] for k in TRACE_FIELDS}
@@ -202,9 +211,9 @@ class SimulationMonitor:
         )
 
     def __call__(self, root_context):
-        t = root_context.get_time()
+        t = root_context.get_time() - self._t0_s
         h, plant = self._h, self._plant
-        fsm = h.planner.fsm(h.planner.GetMyContextFromRoot(root_context))
+        fsm = self._fsm_of(root_context)
         ctx = plant.GetMyMutableContextFromRoot(self._sim.get_mutable_context())
         station = h.station
         if self._dynamic:

@@ -44,7 +44,7 @@ from catchthrow.sim.monitor import SimulationMonitor
 from catchthrow.sim.record import simulated_record
 from catchthrow.sim.trace import sample_index
 
-__all__ = ["TrialResult", "perception_metrics", "run_trial"]
+__all__ = ["TrialResult", "perception_metrics", "run_trial", "throw_dynamics"]
 
 
 @dataclass
@@ -146,7 +146,7 @@ def run_trial(
     trace["base_height_m"] = np.array(scenario.robot.base_height_m)
     outcome = monitor.outcome()
     t_r_s = None if outcome.release is None else outcome.release.t_s
-    gamma, max_torque_ratio = (None, None) if fsm.throw is None else _throw_dynamics(scenario, fsm.throw, trace, t_r_s)
+    gamma, max_torque_ratio = (None, None) if fsm.throw is None else throw_dynamics(scenario, fsm.throw, trace, t_r_s)
     record = simulated_record(
         scenario, seed, launch, fsm, outcome, trace,
         error=error, gamma=gamma, max_torque_ratio=max_torque_ratio,
@@ -177,7 +177,9 @@ def perception_metrics(scenario: Scenario, handles, root_context, fsm: FsmState,
             true_p = ballistics.position_at(launch.position_m, launch.velocity_mps, plan.t_intercept_s)
         out["intercept_prediction_error_m"] = float(np.linalg.norm(np.asarray(plan.p_intercept_m) - true_p))
     predictor = handles.predictor
-    if scenario.perception.mode == "camera":
+    if predictor is None:  # the hardware station's trial: the controller's tracker is in another process
+        pass
+    elif scenario.perception.mode == "camera":
         ts = predictor.tracker_state(predictor.GetMyContextFromRoot(root_context))
         out.update(
             frames_seen=ts.frames_seen,
@@ -186,10 +188,18 @@ def perception_metrics(scenario: Scenario, handles, root_context, fsm: FsmState,
             t_usable_prediction_s=ts.t_first_prediction_s,
             frame_wall_ms_p50=float(np.median(ts.frame_wall_s) * 1e3) if ts.frame_wall_s else None,
         )
+    elif scenario.perception.mode == "mocap":
+        ts = predictor.tracker_state(predictor.GetMyContextFromRoot(root_context))
+        out.update(
+            frames_seen=ts.frames_seen,
+            frames_detected=ts.frames_seen,
+            t_first_detection_s=ts.t_first_detection_s,
+            t_usable_prediction_s=ts.t_first_prediction_s,
+        )
     return PerceptionRecord(**out)
 
 
-def _throw_dynamics(scenario: Scenario, throw: ThrowPlan, trace: dict, t_r_s: float | None) -> tuple[float | None, float]:
+def throw_dynamics(scenario: Scenario, throw: ThrowPlan, trace: dict, t_r_s: float | None) -> tuple[float | None, float]:
     """(γ, max torque ratio): γ from the simulated joints (the trace), the
     torque audit of the planned throw, both on the control plant (holding the ball).
 
