@@ -29,6 +29,7 @@ the 5 ms period and sent to the station after each trial.
 
 from __future__ import annotations
 
+import gc
 import json
 import time
 from dataclasses import dataclass, field
@@ -42,6 +43,7 @@ from catchthrow.config import Scenario, dump_scenario
 from catchthrow.hardware import bus
 from catchthrow.hardware.catch_planning_process import CatchPlanningProcess
 from catchthrow.hardware.motions import Move, return_move, wsg_target_m
+from catchthrow.hardware.realtime import realtime_scheduling
 from catchthrow.hardware.release_rig import release_delay_s
 from catchthrow.perception import ball_track, mocap
 from catchthrow.planning import fsm as fsm_steps
@@ -143,6 +145,13 @@ class HardwareController:
 
     # --- the loop ------------------------------------------------------------
     def run(self, *, max_wall_s: float | None = None) -> None:
+        """Serve the bus. Where the OS permits (root, or CAP_SYS_NICE) the loop runs as a real-time
+        process (SCHED_FIFO), as a robot's controller does: a status is answered at once, not when a
+        busy core's time slice ends (the planner, started before, keeps its own lower priority).
+        Python's collector runs between trials, not inside a tick."""
+        self.realtime_scheduling = realtime_scheduling()
+        gc.collect()
+        gc.freeze()  # what exists now (models, plants, designs) is never scanned again
         wall0 = time.monotonic()
         try:
             while not self.stopped:
@@ -167,6 +176,10 @@ class HardwareController:
             trial.running = False
             self._ended_seeds.add(seed)
             self._end_trial(trial)
+            gc.enable()
+            gc.collect()  # between trials, where a pause costs nothing
+        if running and self.trial is not None and self.trial.running:
+            gc.disable()
 
     def _on_wsg(self, data: bytes) -> None:
         msg = lcmt_schunk_wsg_status.decode(data)
@@ -328,6 +341,7 @@ class HardwareController:
             "catch_plan_wall_ms_p50": float(np.median(trial.plan_wall_s) * 1e3) if trial.plan_wall_s else None,
             "wsg_schedule": self.wsg_schedule,
             "release_lead_s": self.release_lead_s,
+            "realtime_scheduling": getattr(self, "realtime_scheduling", False),
             # Where a tick's time goes: perception, catch planning's hand-off, the FSM, the command.
             "section_ms_p99": [float(x) for x in np.percentile(np.array(trial.section_ms), 99, axis=0)]
             if trial.section_ms else None,
