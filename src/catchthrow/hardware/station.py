@@ -288,8 +288,8 @@ class HardwareStation:
                 atomic_write(run.file(HIL_FILE), "".join(json.dumps(h) + "\n" for h in hil_lines))
                 if progress is not None:
                     progress(record, hil)
-                if hil["controller_lost"]:
-                    break  # nothing commands the arm any more
+                if hil["controller_lost"] and not self._controller_alive():
+                    break  # nothing commands the arm any more (a controller that stalled and came back goes on)
         finally:
             appender.close()
         wall = time.monotonic() - wall0
@@ -395,6 +395,15 @@ class HardwareStation:
         hil["controller"] = view.stats.get(seed)
         self._park_ball()
         return record.to_json_dict(), trace, hil
+
+    def _controller_alive(self, within_s: float = 1.5) -> bool:
+        """Whether the controller's heartbeat is still coming (waiting up to `within_s` of wall time)."""
+        wall0 = time.monotonic()
+        while time.monotonic() - wall0 < within_s:
+            if self._view.status_wall_s is not None and time.monotonic() - self._view.status_wall_s < 0.5:
+                return True
+            self._advance(self.settings.idle_step_s)
+        return False
 
     def _wait_for_stats(self, seed: int) -> None:
         """Let the controller report the trial's compute (it does once it hears the trial ended)."""
