@@ -21,18 +21,21 @@ def _measured(record: dict) -> str:
 
 
 @pytest.mark.parametrize(
-    "scenario_text",
+    "scenario_text, seeds",
     # The default fidelity is the dynamic one: the camera and ground truth there, and the camera state-written.
-    ["perception: {mode: camera}", "perception: {mode: ground_truth}", "simulation: {fidelity: kinematic}"],
+    # 307 ends with the plant's last contact results holding the ball in the fingers: trial 308's
+    # contact measurements must not see them.
+    [("perception: {mode: camera}", (307, 308)), ("perception: {mode: ground_truth}", (307, 308)),
+     ("simulation: {fidelity: kinematic}", (301, 302))],
 )
-def test_a_trial_on_the_reused_diagram_is_the_trial_on_a_new_one(scenario_text):
+def test_a_trial_on_the_reused_diagram_is_the_trial_on_a_new_one(scenario_text, seeds):
     scenario = load_scenario(scenario_name="default", scenario_text=scenario_text)
     trial_module._BUILT.clear()
-    first = trial_module.run_trial(scenario, 301)
+    first = trial_module.run_trial(scenario, seeds[0])
     assert len(trial_module._BUILT) == 1
-    reused = trial_module.run_trial(scenario, 302)  # after 301, on 301's diagram
+    reused = trial_module.run_trial(scenario, seeds[1])  # after the first, on its diagram
     trial_module._BUILT.clear()
-    fresh = trial_module.run_trial(scenario, 302)
+    fresh = trial_module.run_trial(scenario, seeds[1])
     assert _measured(reused.record) == _measured(fresh.record)
     assert reused.trace.keys() == fresh.trace.keys()
     for key in fresh.trace:

@@ -176,6 +176,7 @@ class SimulationMonitor:
         self._saturation_s = 0.0
         self._saturation_throw_s = 0.0
         self._t_prev_s: float | None = None
+        self._t_launch_call_s: float | None = None  # the first call's time: before any step
 
     def trace(self) -> dict:
         return {k: np.asarray(v) for k, v in self._trace.items()}
@@ -260,7 +261,7 @@ class SimulationMonitor:
         h = self._h
         relative_speed_before_mps = self._previous_relative_speed_mps  # the last step's (this one's comes next)
         self._record(ctx, t)
-        force_n = self._ball_contacts(ctx)
+        force_n = self._ball_contacts(ctx, t)
         in_contact = force_n > 0.0
         if in_contact and not self._touched:
             self._contact_relative_speed_mps = relative_speed_before_mps
@@ -299,9 +300,18 @@ class SimulationMonitor:
             self._disturbed_t_s = float(t)
         return self._land_or_go_on(fsm)
 
-    def _ball_contacts(self, ctx) -> float:
+    def _ball_contacts(self, ctx, t: float) -> float:
         """Note the surfaces the ball touches now; return the largest contact
-        force between it and any body of the robot (0: no contact)."""
+        force between it and any body of the robot (0: no contact).
+
+        Nothing at the launch instant itself, before the trial's first step:
+        a discrete plant reports the contact results of its last step, which
+        on a reused diagram is the previous trial's (measured: 49 N of the
+        ball in the fingers, at trial 308's launch after 307)."""
+        if self._t_launch_call_s is None:
+            self._t_launch_call_s = t
+        if t <= self._t_launch_call_s:
+            return 0.0
         results = self._plant.get_contact_results_output_port().Eval(ctx)
         peak = 0.0
         for other, info in ball_contacts(results, self._ball_body_index):
