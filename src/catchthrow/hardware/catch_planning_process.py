@@ -18,6 +18,7 @@ import signal
 import time
 
 from catchthrow.config import scenario_from_yaml
+from catchthrow.runner.pool import die_with_parent
 
 
 def catch_selection_for(scenario, design, throw_planner):
@@ -39,9 +40,9 @@ def catch_selection_for(scenario, design, throw_planner):
 
 
 def _serve(scenario_yaml: str, conn) -> None:
-    # The parent ends this process (PR_SET_PDEATHSIG below, and `close`); Ctrl-C is the parent's.
+    # The parent ends this process (die_with_parent, and `close`); Ctrl-C is the parent's.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _die_with_parent()
+    die_with_parent()
     # Below the control loop: a plan may wait for a core, a tick should not. (Not SCHED_IDLE: on a
     # machine busy with other work the planner would get nothing, and every catch would be late.)
     os.nice(PLANNER_NICENESS)
@@ -101,17 +102,6 @@ def _warm_up(scenario, selection) -> float:
         selection.update(SelectorState(), track.prediction, track.t_first_prediction_s, seed)
         longest = max(longest, time.perf_counter() - wall0)
     return longest
-
-
-def _die_with_parent() -> None:
-    """Linux: this process gets SIGKILL when its parent dies, however it dies."""
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except OSError:
-        pass
 
 
 class CatchPlanningProcess:

@@ -14,7 +14,7 @@ planner) are killed by the kernel when their parent dies, whatever kills it
 from __future__ import annotations
 
 import contextlib
-import ctypes
+import functools
 import json
 import os
 import signal
@@ -25,16 +25,10 @@ from pathlib import Path
 
 from catchthrow.config import Scenario
 from catchthrow.hardware import bus
+from catchthrow.runner.pool import die_with_parent
 from catchthrow.runner.rundir import RunDir, atomic_write
 
 HIL_SETTINGS_FILE = "hil.json"
-
-
-def _child_dies_with_parent() -> None:  # runs in the child, before exec
-    libc = ctypes.CDLL("libc.so.6", use_errno=True)
-    libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    if os.getppid() == 1:  # the parent died before the line above
-        os._exit(1)
 
 
 def spawn(argv: list[str], log_path: Path) -> subprocess.Popen:
@@ -44,7 +38,7 @@ def spawn(argv: list[str], log_path: Path) -> subprocess.Popen:
     env = dict(os.environ, PYTHONUNBUFFERED="1", OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     return subprocess.Popen(
         [sys.executable, "-m", "catchthrow", *argv], stdout=log, stderr=subprocess.STDOUT, env=env,
-        preexec_fn=_child_dies_with_parent,
+        preexec_fn=functools.partial(die_with_parent, watch=False),
     )
 
 

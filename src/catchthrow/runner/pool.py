@@ -53,11 +53,12 @@ PARENT_WATCH_PERIOD_S = 0.5
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
-def _die_with_parent() -> None:
-    """End this worker when the experiment's process dies, even by SIGKILL
-    (which runs no cleanup in the parent): the kernel's parent-death signal
-    where there is one (Linux), and a thread that watches the parent's pid
-    everywhere (a worker whose parent died is re-parented)."""
+def die_with_parent(*, watch: bool = True) -> None:
+    """End this process when the process that started it dies, even by
+    SIGKILL (which runs no cleanup in the parent): the kernel's parent-death
+    signal where there is one (Linux), and with `watch` a thread that
+    watches the parent's pid everywhere (a process whose parent died is
+    re-parented). `watch=False` before an exec, which no thread survives."""
     parent = os.getppid()
     with contextlib.suppress(Exception):
         import ctypes
@@ -66,18 +67,20 @@ def _die_with_parent() -> None:
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     if os.getppid() != parent:  # it died before the signal was armed
         os._exit(1)
+    if not watch:
+        return
 
-    def watch():
+    def watch_parent():
         while os.getppid() == parent:
             time.sleep(PARENT_WATCH_PERIOD_S)
         os._exit(1)
 
-    threading.Thread(target=watch, name="catchthrow-parent-watch", daemon=True).start()
+    threading.Thread(target=watch_parent, name="catchthrow-parent-watch", daemon=True).start()
 
 
 def _pool_worker_init(initializer: Callable, initargs: tuple) -> None:
     """Runs first in every worker: die with the parent, ignore Ctrl-C, then the caller's initializer."""
-    _die_with_parent()
+    die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     initializer(*initargs)
 
