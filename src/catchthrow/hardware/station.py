@@ -61,8 +61,7 @@ from catchthrow.runner.jsonl import record_line
 from catchthrow.runner.rundir import RunDir, atomic_write
 from catchthrow.sim.diagram import finger_gains
 from catchthrow.sim.monitor import SimulationMonitor
-from catchthrow.sim.record import simulated_record
-from catchthrow.sim.trial import perception_metrics, throw_dynamics
+from catchthrow.sim.trial import monitored_record
 from catchthrow.systems.gripper_controller import GripperController
 from catchthrow.systems.station import add_station
 
@@ -354,15 +353,8 @@ class HardwareStation:
         t_end = sim.get_context().get_time()
         self.mocap.end(t_end)
         fsm = view.fsm
-        trace = monitor.trace()
-        trace["base_height_m"] = np.array(s.robot.base_height_m)
-        outcome = monitor.outcome()
-        t_r_s = None if outcome.release is None else outcome.release.t_s
-        gamma, torque_ratio = (None, None) if fsm.throw is None else throw_dynamics(s, fsm.throw, trace, t_r_s)
-        record = simulated_record(
-            s, seed, launch, fsm, outcome, trace, error=error, gamma=gamma, max_torque_ratio=torque_ratio,
-            perception=perception_metrics(s, self.handles, sim.get_context(), fsm, launch),
-        )
+        record, trace = monitored_record(s, seed, launch, fsm, monitor, self.handles, sim.get_context(), error=error)
+        t_r_s = None if record.release is None else record.release.t_r_s
         if lost_at is not None:
             record = dataclasses.replace(
                 record, success=False,

@@ -42,6 +42,16 @@ class Track:
         return self  # immutable: replaced on change, arrays never written
 
 
+def deliver_pending(track: Track, pending: tuple, t_s: float, **settings) -> tuple[Track, tuple]:
+    """(`track` after the measurements of `pending` ((t_exposure_s, p_m,
+    sigma_m, t_arrival_s), ...) that have arrived by `t_s`, those still on
+    their way): the trackers' measurements in transit. `settings`: `deliver`'s."""
+    arrived = [m[:3] for m in pending if m[3] <= t_s + 1e-9]
+    if not arrived:
+        return track, pending
+    return deliver(track, arrived, t_s, **settings), tuple(m for m in pending if m[3] > t_s + 1e-9)
+
+
 def deliver(
     track: Track, arrived, t_s: float, *, min_detections: int, usable_position_std_m: float, drag_per_m: float = 0.0
 ) -> Track:

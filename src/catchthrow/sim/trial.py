@@ -44,7 +44,7 @@ from catchthrow.sim.monitor import SimulationMonitor
 from catchthrow.sim.record import simulated_record
 from catchthrow.sim.trace import sample_index
 
-__all__ = ["TrialResult", "perception_metrics", "run_trial", "throw_dynamics"]
+__all__ = ["TrialResult", "monitored_record", "perception_metrics", "run_trial", "throw_dynamics"]
 
 
 @dataclass
@@ -142,6 +142,19 @@ def run_trial(
         error = f"{type(e).__name__}: {e}"
         _BUILT.pop(dump_scenario(scenario), None)  # the next trial builds its own
     fsm = handles.planner.fsm(handles.planner.GetMyContextFromRoot(root))
+    record, trace = monitored_record(scenario, seed, launch, fsm, monitor, handles, root, error=error)
+    record = dataclasses.replace(record, wall_time_s=time.perf_counter() - wall_start)
+    return TrialResult(trial=record, trace=trace)
+
+
+def monitored_record(
+    scenario: Scenario, seed: int, launch: Launch, fsm: FsmState, monitor: SimulationMonitor, handles, root_context,
+    *, error: str | None,
+) -> tuple[TrialRecord, dict]:
+    """(the record, the trace) of a trial `monitor` watched to its end, with
+    the planner's final `fsm`: γ and the torque audit on the control plant,
+    and what perception saw (`perception_metrics`). The in-process trial's
+    and the hardware station's."""
     trace = monitor.trace()
     trace["base_height_m"] = np.array(scenario.robot.base_height_m)
     outcome = monitor.outcome()
@@ -150,10 +163,9 @@ def run_trial(
     record = simulated_record(
         scenario, seed, launch, fsm, outcome, trace,
         error=error, gamma=gamma, max_torque_ratio=max_torque_ratio,
-        perception=perception_metrics(scenario, handles, root, fsm, launch),
+        perception=perception_metrics(scenario, handles, root_context, fsm, launch),
     )
-    record = dataclasses.replace(record, wall_time_s=time.perf_counter() - wall_start)
-    return TrialResult(trial=record, trace=trace)
+    return record, trace
 
 
 def perception_metrics(scenario: Scenario, handles, root_context, fsm: FsmState, launch: Launch) -> PerceptionRecord:

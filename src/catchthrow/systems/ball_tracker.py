@@ -134,20 +134,16 @@ class CameraBallTracker(LeafSystem):
         return replace(s, frame_wall_s=s.frame_wall_s + (time.perf_counter() - wall0,))
 
     def _deliver(self, s: TrackerState, t: float) -> TrackerState:
-        arrived = [m for m in s.pending if m[3] <= t + 1e-9]
-        if not arrived:
-            return s
-        track = ball_track.deliver(
-            ball_track.Track(s.measurements, s.prediction, s.outliers, s.t_first_prediction_s),
-            [m[:3] for m in arrived],
-            t,
-            min_detections=self._cfg.min_detections,
-            usable_position_std_m=self._cfg.usable_position_std_m,
-            drag_per_m=self._drag_per_m,
+        before = ball_track.Track(s.measurements, s.prediction, s.outliers, s.t_first_prediction_s)
+        track, pending = ball_track.deliver_pending(
+            before, s.pending, t, min_detections=self._cfg.min_detections,
+            usable_position_std_m=self._cfg.usable_position_std_m, drag_per_m=self._drag_per_m,
         )
+        if track is before:
+            return s
         return replace(
             s,
-            pending=tuple(m for m in s.pending if m[3] > t + 1e-9),
+            pending=pending,
             measurements=track.measurements,
             outliers=track.outliers,
             prediction=track.prediction,

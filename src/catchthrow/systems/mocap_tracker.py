@@ -86,13 +86,12 @@ class MocapBallTracker(LeafSystem):
                     t_first_detection_s=t if new.t_first_detection_s is None else new.t_first_detection_s,
                     pending=new.pending + ((t, p, self._sigma_m, t + self._cfg.mocap_latency_s),),
                 )
-        arrived = [m for m in new.pending if m[3] <= t + 1e-9]
-        if arrived:
-            track = ball_track.deliver(
-                new.track, [m[:3] for m in arrived], t, min_detections=self._cfg.min_detections,
-                usable_position_std_m=self._cfg.usable_position_std_m, drag_per_m=self._drag_per_m,
-            )
-            new = replace(new, pending=tuple(m for m in new.pending if m[3] > t + 1e-9), track=track)
+        track, pending = ball_track.deliver_pending(
+            new.track, new.pending, t, min_detections=self._cfg.min_detections,
+            usable_position_std_m=self._cfg.usable_position_std_m, drag_per_m=self._drag_per_m,
+        )
+        if track is not new.track:
+            new = replace(new, pending=pending, track=track)
         if new is s:
             return EventStatus.DidNothing()
         state.get_mutable_abstract_state(self._state).set_value(new)
