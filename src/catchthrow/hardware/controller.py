@@ -85,7 +85,6 @@ class _Trial:
     plan_wall_s: list = field(default_factory=list)
     missed_statuses: int = 0
     move: Move | None = None
-    sections: list = field(default_factory=list)  # wall instants within each tick (perception, planning, FSM)
     section_ms: list = field(default_factory=list)
 
 
@@ -140,7 +139,6 @@ class HardwareController:
         self._qd = np.zeros(7)
         self._move: Move | None = None
         self._next_heartbeat_s = 0.0
-        self._last_fsm_sent = None
         self.stopped = False
 
     # --- the loop ------------------------------------------------------------
@@ -171,7 +169,6 @@ class HardwareController:
             self.planning.forget()
             self.trial = _Trial(seed=seed, t_launch_s=t_launch)
             self._frames, self._last_frame, self._move = [], None, None
-            self._last_fsm_sent = None
         elif not running and trial is not None and trial.seed == seed and trial.running:
             trial.running = False
             self._ended_seeds.add(seed)
@@ -219,7 +216,7 @@ class HardwareController:
         t_cmd = t_abs + COMMAND_LEAD_PERIODS * bus.IIWA_PERIOD_S
         trial = self.trial
         if trial is not None and trial.running:
-            q_d, qd_d, qdd_d, holding = self._trial_tick(trial, t_abs, t_cmd)
+            q_d, qd_d, qdd_d, holding, marks = self._trial_tick(trial, t_abs, t_cmd)
             width, force = self._wsg_command(trial.fsm, t_abs - trial.t_launch_s, t_cmd - trial.t_launch_s)
         else:
             q_d, qd_d, qdd_d = self._idle_reference(t_abs, t_cmd)
@@ -228,10 +225,9 @@ class HardwareController:
         self._publish_commands(msg.utime, t_abs, q_d, qd_d, qdd_d, holding, width, force)
         if trial is not None and trial.running:
             trial.tick_compute_s.append(time.perf_counter() - wall0)
-            if trial.sections:
-                w1, w2, w3 = trial.sections.pop()
-                trial.section_ms.append(((w1 - wall0) * 1e3, (w2 - w1) * 1e3, (w3 - w2) * 1e3,
-                                         (time.perf_counter() - w3) * 1e3))
+            w1, w2, w3 = marks
+            trial.section_ms.append(((w1 - wall0) * 1e3, (w2 - w1) * 1e3, (w3 - w2) * 1e3,
+                                     (time.perf_counter() - w3) * 1e3))
         if t_abs >= self._next_heartbeat_s:
             self._heartbeat(t_abs)
 
@@ -253,7 +249,6 @@ class HardwareController:
         # 3. one transition.
         new = fsm_steps.step(fsm, t, _Observed(self, trial, t), self.settings, self.throw_planner)
         w3 = time.perf_counter()
-        trial.sections.append((w1, w2, w3))
         if new is not fsm:
             trial.fsm = new
             self._send_fsm(trial)
@@ -266,7 +261,7 @@ class HardwareController:
             trial.move = return_move(t_abs, q_d, qd_d, self.q_ready)
         if trial.move is not None:
             q_d, qd_d, qdd_d = trial.move.at(t_cmd)
-        return q_d, qd_d, qdd_d, holding
+        return q_d, qd_d, qdd_d, holding, (w1, w2, w3)
 
     def _catch_planning(self, trial: _Trial, t: float) -> None:
         done = self.planning.poll()
@@ -320,13 +315,12 @@ class HardwareController:
 
     def _end_trial(self, trial: _Trial) -> None:
         """The station ended the trial: go back to ready from the reference, and report."""
-        t_abs = trial.t_launch_s + (self._history[-1][0] - trial.t_launch_s if self._history else 0.0)
+        t_abs = self._history[-1][0] if self._history else trial.t_launch_s
         traj = fsm_steps.reference_trajectory(trial.fsm, lambda: trial.in_force)
         q, qd, _ = fsm_steps.reference(traj, t_abs - trial.t_launch_s, self.q_ready)
         if trial.move is not None:
             q, qd, _ = trial.move.at(t_abs)
         self._move = return_move(t_abs, q, qd, self.q_ready)
-        self._send_fsm(trial)
         compute = np.array(trial.tick_compute_s) * 1e3
         stats = {
             "seed": trial.seed,
@@ -425,9 +419,7 @@ class HardwareController:
         return wsg_target_m(fsm, when, self.settings, lead, t_close), force
 
     def _send_fsm(self, trial: _Trial) -> None:
-        if trial.fsm is self._last_fsm_sent:
-            return
-        self._last_fsm_sent = trial.fsm
+        """The FSM to the station, on each change (the station records the trial with it)."""
         self.lcm.Publish(bus.FSM, bus.encode_fsm((trial.seed, trial.fsm)), 0.0)
 
     def _heartbeat(self, t_abs: float) -> None:
@@ -447,8 +439,6 @@ class HardwareController:
             1.0 if at_ready else 0.0,
         ]
         self.lcm.Publish(bus.CONTROLLER, msg.encode(), t_abs)
-        if running:
-            self._send_fsm(trial)  # again (a lost message is repaired within a heartbeat)
 
     # --- what the FSM senses ----------------------------------------------------
     def arm_state_at(self, t_abs: float) -> np.ndarray:

@@ -20,7 +20,7 @@ Input `command` (lcmt_iiwa_command, from an LcmSubscriberSystem),
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from drake import lcmt_iiwa_command
@@ -74,17 +74,12 @@ class IiwaCommandLatch(LeafSystem):
             q = np.clip(np.asarray(msg.joint_position, float), self._lower, self._upper)
             tau = np.asarray(msg.joint_torque, float) if msg.num_torques == 7 else np.zeros(7)
             early = new.early_first_command or (new.commands == 0 and t < new.t_first_tick_s + FIRST_COMMAND_DELAY_S)
-            new = LatchState(
-                position_rad=q, torque_nm=tau, last_utime=int(msg.utime), t_last_command_s=t,
-                t_first_tick_s=new.t_first_tick_s, lost=False, t_lost_s=new.t_lost_s, commands=new.commands + 1,
-                early_first_command=early,
+            new = replace(
+                new, position_rad=q, torque_nm=tau, last_utime=int(msg.utime), t_last_command_s=t, lost=False,
+                commands=new.commands + 1, early_first_command=early,
             )
         elif new.t_last_command_s is not None and t - new.t_last_command_s > self._timeout_s and not new.lost:
-            new = LatchState(
-                position_rad=new.position_rad, torque_nm=np.zeros(7), last_utime=new.last_utime,
-                t_last_command_s=new.t_last_command_s, t_first_tick_s=new.t_first_tick_s, lost=True, t_lost_s=t,
-                commands=new.commands, early_first_command=new.early_first_command,
-            )
+            new = replace(new, torque_nm=np.zeros(7), lost=True, t_lost_s=t)
         if new is s:
             return EventStatus.DidNothing()
         state.get_mutable_abstract_state(self._state).set_value(new)

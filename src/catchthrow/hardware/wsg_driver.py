@@ -50,20 +50,13 @@ class WsgDriver(LeafSystem):
         self._state = self.DeclareAbstractState(
             AbstractValue.Make(WsgDriverState(initial_width_m, 0.0, initial_width_m))
         )
-        self._state_index = self._state
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._tick)
         self.DeclarePeriodicPublishEvent(period_s, 0.0, self._publish)
         # The width depends on the time and the loop's state alone.
         self.DeclareVectorOutputPort(
             "desired_width", BasicVector(1), self._calc_width,
-            prerequisites_of_calc={self.time_ticket(), self.abstract_state_ticket(self._state_index)},
+            prerequisites_of_calc={self.time_ticket(), self.abstract_state_ticket(self._state)},
         )
-
-    def reset_to(self, context, width_m: float) -> None:
-        """Hold `width_m` from now, with no command pending (a new trial)."""
-        t = context.get_time()
-        s = context.get_abstract_state(self._state).get_value()
-        context.SetAbstractState(0, WsgDriverState(width_m, t, width_m, s.last_utime, s.commands))
 
     def _width_at(self, s: WsgDriverState, t: float) -> float:
         step = self._rate * max(0.0, t - s.t_s)
