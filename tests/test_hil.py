@@ -88,7 +88,8 @@ def test_a_short_hil_run_goes_through_two_processes_over_udpm(tmp_path):
         assert record.failure is None or record.failure.reason.value not in ("sim_error", "controller_lost")
         assert record.perception_metrics.t_usable_prediction_s is not None  # the controller saw the mocap stream
         c = h["controller"]
-        assert c is not None and c["ticks"] > 100
+        # It answered every status of the trial (a 5 ms tick each), however early the trial ended.
+        assert c is not None and c["ticks"] >= 0.9 * h["simulated_s"] / bus.IIWA_PERIOD_S
         assert len(h["external_torque_peak_nm"]) == 7 and isinstance(h["would_abort"], bool)
         trace = run.load_trace(record)  # the station's own trace
         moved.append(float(np.max(np.abs(trace["q_rad"] - trace["q_rad"][0]))))
