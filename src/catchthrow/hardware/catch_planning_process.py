@@ -18,6 +18,7 @@ import signal
 import time
 
 from catchthrow.config import scenario_from_yaml
+from catchthrow.hardware.realtime import realtime_permitted
 from catchthrow.runner.pool import die_with_parent
 
 
@@ -43,9 +44,12 @@ def _serve(scenario_yaml: str, conn) -> None:
     # The parent ends this process (die_with_parent, and `close`); Ctrl-C is the parent's.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent()
-    # Below the control loop: a plan may wait for a core, a tick should not. (Not SCHED_IDLE: on a
-    # machine busy with other work the planner would get nothing, and every catch would be late.)
-    os.nice(PLANNER_NICENESS)
+    # Below the control loop: a plan may wait for a core, a tick should not. Where the loop runs
+    # SCHED_FIFO it preempts this process anyway, and a lower niceness would only hand the
+    # planner's core to the machine's other work (every catch late); elsewhere the niceness is
+    # what keeps the loop ahead. (Never SCHED_IDLE: on a busy machine it would get nothing.)
+    if not realtime_permitted():
+        os.nice(PLANNER_NICENESS)
     from catchthrow.planning.design import load_design
     from catchthrow.planning.throw_planner import ScenarioThrowPlanner
 

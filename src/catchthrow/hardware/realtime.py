@@ -15,3 +15,15 @@ def realtime_scheduling() -> bool:
     except (AttributeError, PermissionError, OSError):
         return False
     return True
+
+
+def realtime_permitted() -> bool:
+    """Whether the OS would let this process run as SCHED_FIFO (asked by setting it and setting the
+    policy back): where it would, the control loop will preempt any normal process."""
+    try:
+        before = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
+    except (AttributeError, PermissionError, OSError):
+        return False
+    os.sched_setscheduler(0, before[0], before[1])
+    return True
