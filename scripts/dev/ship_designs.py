@@ -89,11 +89,31 @@ def write(fresh: bool) -> int:
         for n in names:
             shutil.copyfile(design_mod.cache_dir() / n, shipped.SHIPPED_DESIGNS_DIR / n)
         print(f"{item.label}: written ({time.perf_counter() - t0:.0f} s): {', '.join(names)}")
+    wanted.add(_write_target_library())
     for path in sorted(shipped.SHIPPED_DESIGNS_DIR.glob("*.json")):
         if path.name not in wanted:
             path.unlink()
             print(f"removed stale {path.name}")
     return 0
+
+
+def _write_target_library() -> str:
+    """The run-time targets' library of the default robot setup (planning/target_library.py):
+    from the cache when this code built it there, else built (minutes)."""
+    from catchthrow.files import atomic_write
+    from catchthrow.planning import target_library as tl
+
+    name = tl.file_name(tl.source_scenario())
+    if (shipped.SHIPPED_DESIGNS_DIR / name).is_file():
+        print(f"target library: shipped, current ({name})")
+        return name
+    cached = design_mod.cache_dir() / name
+    t0 = time.perf_counter()
+    if not cached.is_file():
+        atomic_write(cached, json.dumps(tl.build_target_library().to_dict()))
+    shutil.copyfile(cached, shipped.SHIPPED_DESIGNS_DIR / name)
+    print(f"target library: written ({time.perf_counter() - t0:.0f} s): {name}")
+    return name
 
 
 def check(tolerance: float) -> int:
@@ -133,6 +153,8 @@ def same_as(rev: str) -> int:
         return subprocess.run(["git", *args], check=True, capture_output=True, text=True).stdout
 
     def key(name: str, value: dict) -> tuple[str, str]:
+        if "scenario" not in value:  # the target library: one per robot setup
+            return name.rsplit("_", 1)[0], ""
         inputs = design_mod.design_input_values(scenario_from_yaml(value["scenario"]))
         return name.rsplit("_", 1)[0], repr(inputs)
 

@@ -19,7 +19,7 @@ Bad input prints one line naming the key and the allowed range, exit code 2.
 from __future__ import annotations
 
 import argparse
-import json
+import math
 import os
 import sys
 import tempfile
@@ -43,6 +43,7 @@ class OneLineParser(argparse.ArgumentParser):
 # Flags that set a scenario field: an error about the field names the flag.
 FLAG_FOR_FIELD = {
     "throw.planner": "--planner", "throw.order": "--order", "throw.sequential_rest_s": "--rest_s",
+    "target.throw_to_m": "--target_m",
 }
 
 
@@ -82,6 +83,18 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario_file", help="YAML file of named scenarios (default: the shipped ones)")
     p.add_argument("--scenario_name", help="scenario to use (default: default)")
     p.add_argument("--scenario_text", help="inline YAML overrides, applied last")
+    p.add_argument("--target_m", type=_point, default=None,
+                   help="X,Y,Z: throw to this target (world frame; target.throw_to_m), with the design's release re-aimed")
+
+
+def _point(value: str) -> list[float]:
+    try:
+        point = [float(x) for x in value.split(",")]
+    except ValueError:
+        point = []
+    if len(point) != 3 or not all(math.isfinite(x) for x in point):
+        raise argparse.ArgumentTypeError(f"{value!r} is not X,Y,Z (allowed: 3 finite numbers, m)")
+    return point
 
 
 def _scenario(args, **overrides):
@@ -92,6 +105,7 @@ def _scenario(args, **overrides):
         scenario = load_scenario(
             scenario_file=args.scenario_file, scenario_name=args.scenario_name, scenario_text=args.scenario_text or None
         )
+        overrides.setdefault("target", {"throw_to_m": getattr(args, "target_m", None)})
         given = {section: {k: v for k, v in fields.items() if v is not None} for section, fields in overrides.items()}
         given = {section: fields for section, fields in given.items() if fields}
         if given:
@@ -127,38 +141,27 @@ def _seed(value: str) -> int:
 
 
 def cmd_feasibility(args) -> int:
-    import numpy as np
-
-    from catchthrow.planning.release import min_speed_release
+    from catchthrow.coverage.commands import feasibility_command
 
     if not 1 <= args.starts <= 1000:
         raise BadInput(f"--starts: {args.starts} is out of range (allowed: 1 to 1000)")
+    if not 0 <= args.launches <= 100:
+        raise BadInput(f"--launches: {args.launches} is out of range (allowed: 0 to 100)")
     if args.json:
         _output_path("--json", args.json, directory=False)
+    return feasibility_command(_scenario(args), starts=args.starts, json_path=args.json, launches=args.launches)
+
+
+def cmd_throw_coverage(args) -> int:
+    from catchthrow.coverage.commands import throw_coverage_command
+
     scenario = _scenario(args)
-    target = scenario.target_position_m()
-    base = scenario.base_position_m()
-    best, solutions = min_speed_release(base, scenario.landing_aim_m(), starts=args.starts, seed=scenario.random_seed)
-    distance = float(np.hypot(*(target[:2] - base[:2])))
-    print(f"scenario            {scenario.name}")
-    print(f"robot base          {base.round(3).tolist()} m")
-    print(f"target              {target.round(3).tolist()} m ({distance:.3f} m from the base, "
-          f"{scenario.target.distance_m:.2f} m from the {scenario.target.reference})")
-    if best is None:
-        print("feasible            no: no release state within the position limits lands on the target")
-        return 0
-    feasible = best.speed_fraction <= 1.0
-    print(f"min speed fraction  {best.speed_fraction * 100:.1f} % of rated joint speed "
-          f"(over {len(solutions)} converged starts of {args.starts})")
-    print(f"release height      {best.release_height_m:.3f} m")
-    print(f"release angle       {best.release_elevation_deg:.1f} deg above horizontal")
-    print(f"release speed       {best.release_speed_mps:.3f} m/s")
-    print(f"release point       {np.round(best.p_r_m, 3).tolist()} m")
-    print(f"landing error       {best.landing_error_m * 1000:.3f} mm (eq. 11)")
-    print(f"feasible            {'yes' if feasible else 'no: needs more than the rated joint speed'}")
-    if args.json:
-        Path(args.json).write_text(json.dumps({"scenario": scenario.name, "feasible": feasible, **best.to_dict()}, indent=2))
-    return 0
+    if not 1 <= args.catch_states <= 200:
+        raise BadInput(f"--catch_states: {args.catch_states} is out of range (allowed: 1 to 200)")
+    axes = {field: _grid_values(flag, getattr(args, field)) for flag, (field, *_) in THROW_AXES.items()
+            if getattr(args, field) is not None}
+    out = _output_path("--out", args.out, directory=True)
+    return throw_coverage_command(scenario, out, catch_states=args.catch_states, workers=args.workers or 1, **axes)
 
 
 def cmd_trial(args) -> int:
@@ -217,6 +220,8 @@ def cmd_experiment(args) -> int:
         raise BadInput(f"--trials: {args.trials} is out of range (allowed: 1 to 100000)")
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
+    if not 0 <= args.preflight <= 100:
+        raise BadInput(f"--preflight: {args.preflight} is out of range (allowed: 0 to 100)")
     if args.seed + args.trials - 1 >= 2**31:
         raise BadInput(
             f"--seed: {args.seed} with --trials {args.trials} runs seeds past 2**31-1 "
@@ -229,6 +234,10 @@ def cmd_experiment(args) -> int:
     if estimate_h > 1.0:
         print(f"catchthrow experiment: {args.trials} trials will take about {estimate_h:.0f} h on {workers} workers "
               f"(~{per_trial_s:.0f} s per trial); Ctrl-C stops, the same command resumes", file=sys.stderr)
+    if args.preflight:
+        from catchthrow.coverage.commands import print_preflight
+
+        print_preflight(scenario, list(range(args.seed, min(args.seed + args.preflight, 2**31))))
     try:
         summary = run_experiment(
             scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=out,
@@ -287,10 +296,15 @@ COVERAGE_AXES = {
     "--elevations_deg": ("elevations_deg", "deg", -30.0, 80.0),
     "--azimuths_deg": ("azimuths_deg", "deg", -45.0, 45.0),
 }
+THROW_AXES = {
+    "--distances_m": ("distances_m", "m", 0.3, 6.0),
+    "--bearings_deg": ("bearings_deg", "deg", -180.0, 180.0),
+    "--heights_m": ("heights_m", "m", 0.0, 2.0),
+}
 
 
 def _grid_values(flag: str, text: str) -> tuple[float, ...]:
-    _, unit, lo, hi = COVERAGE_AXES[flag]
+    _, unit, lo, hi = {**COVERAGE_AXES, **THROW_AXES}[flag]
     try:
         values = tuple(float(v) for v in text.split(",") if v.strip())
     except ValueError:
@@ -301,25 +315,18 @@ def _grid_values(flag: str, text: str) -> tuple[float, ...]:
 
 
 def cmd_coverage(args) -> int:
-    from catchthrow.coverage.grid import CoverageGrid, run_coverage
-    from catchthrow.coverage.report import write_coverage_report
-    from catchthrow.runner.experiment import ExperimentError
+    from catchthrow.coverage.commands import coverage_command
 
     scenario = _scenario(args, throw={"planner": args.planner})
     given = {field: _grid_values(flag, getattr(args, field)) for flag, (field, *_) in COVERAGE_AXES.items()
              if getattr(args, field) is not None}
-    grid = CoverageGrid(**given)
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
     out = _output_path("--out", args.out, directory=True)
     try:
-        summaries = run_coverage(scenario, grid, out, workers=args.workers)
-    except ExperimentError as e:
+        return coverage_command(scenario, given, out, workers=args.workers)
+    except ValueError as e:
         raise BadInput(str(e).splitlines()[0]) from None
-    for summary in summaries:
-        print(summary)
-    print(f"wrote {write_coverage_report(out, scenario.perception.mode)}")
-    return 0
 
 
 def _hardware_scenario(args):
@@ -410,6 +417,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_flags(p)
     p.add_argument("--starts", type=int, default=40, help="optimiser starts (default 40)")
     p.add_argument("--json", help="also write the result as JSON here")
+    p.add_argument("--launches", type=int, default=4, help="launches the two oracles judge (default 4; 0: none)")
     p.set_defaults(func=cmd_feasibility)
 
     p = sub.add_parser("trial", help="run one seeded trial and write its record, trace and figures")
@@ -436,6 +444,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--force", action="store_true", help="run even when no release state reaches the target")
+    p.add_argument("--preflight", type=int, default=4,
+                   help="first N launches the catch and throw oracles judge before the run (default 4; 0: none)")
     _add_backend_flags(p)
     p.set_defaults(func=cmd_experiment)
 
@@ -451,15 +461,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("sweep_dir", metavar="SWEEP_DIR")
     p.set_defaults(func=cmd_sweep_report)
 
-    p = sub.add_parser("coverage", help="the catch planner against the catchability oracle over a launcher grid")
-    _add_scenario_flags(p)
-    p.add_argument("--planner", choices=["uct", "uct_library", "uct_online", "sequential"], default=None)
-    for flag, (field, unit, lo, hi) in COVERAGE_AXES.items():
-        p.add_argument(flag, dest=field, default=None,
-                       help=f"comma-separated values, {lo:g} to {hi:g} {unit} (default: the grid of docs/coverage.md)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    p.add_argument("--out", required=True, help="output directory (one run directory per muzzle height)")
-    p.set_defaults(func=cmd_coverage)
+    from catchthrow.coverage.commands import add_coverage_parsers
+
+    add_coverage_parsers(sub, scenario_flags=_add_scenario_flags, axes=(COVERAGE_AXES, THROW_AXES),
+                         run={"coverage": cmd_coverage, "throw-coverage": cmd_throw_coverage})
 
     from catchthrow.hardware.commands import add_hardware_parsers
 

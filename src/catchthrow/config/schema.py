@@ -51,6 +51,8 @@ class Allowed:
             return f"[min, max] with min ≤ max in [{self.low}, {self.high}]{u}"
         if self.kind == "vector3":
             return f"3 finite numbers ({self.unit})"
+        if self.kind == "optional_vector3":
+            return f"[] or 3 finite numbers ({self.unit})"
         if self.kind == "angles":
             return f"1 to {self.max_count} angles, each within ±{self.high:g} deg"
         if self.low_open:
@@ -85,6 +87,10 @@ def switch(default: bool):
 
 def vector3(default: list, unit: str):
     return _declared(default, Allowed("vector3", unit=unit))
+
+
+def optional_vector3(unit: str):  # [] (not given) or 3 finite numbers
+    return _declared([], Allowed("optional_vector3", unit=unit))
 
 
 def angles(default: list, *, max_count: int, limit_deg: float):
@@ -145,6 +151,8 @@ class Target:
         angle_from_line_deg: bearing off the muzzle–base line (0: on it).
         height_m: height of the target plane above the floor.
         tolerance_m: success radius (the paper's 41 mm).
+        throw_to_m: a target given at run time, [x, y, z] (its centre, world frame), thrown
+            to by re-aiming the design made for the target above (planning/retarget.py); [] none.
     """
 
     reference: str = one_of("muzzle", "base")
@@ -152,6 +160,7 @@ class Target:
     angle_from_line_deg: float = bounded(0.0, -180.0, 180.0, "deg")
     height_m: float = bounded(0.0, 0.0, 2.0, "m")
     tolerance_m: float = bounded(0.041, 0.0, 1.0, "m", low_open=True)
+    throw_to_m: list[float] = optional_vector3("m")
 
 
 @dc.dataclass
@@ -468,21 +477,24 @@ class Scenario:
         return np.array([self.launcher.distance_m, 0.0, self.launcher.muzzle_height_m])
 
     def target_position_m(self) -> np.ndarray:
-        """Target centre on its plane (world frame)."""
-        a = math.radians(self.target.angle_from_line_deg)
-        d = self.target.distance_m
-        if self.target.reference == "muzzle":
-            # From the muzzle towards the base, turned by the angle.
-            x = self.launcher.distance_m - d * math.cos(a)
-            y = d * math.sin(a)
-        else:
-            # From the base towards the muzzle, turned by the angle.
-            x = d * math.cos(a)
-            y = d * math.sin(a)
-        return np.array([x, y, self.target.height_m])
+        """The centre of the target the trial throws to (world frame): the
+        run-time target `target.throw_to_m` when given, else the design's."""
+        if self.target.throw_to_m:
+            return np.array(self.target.throw_to_m, dtype=float)
+        return self.design_target_position_m()
 
+    def design_target_position_m(self) -> np.ndarray:
+        """The centre of the target the offline design is made for (world frame): from
+        the muzzle towards the base, or from the base towards the muzzle, turned by the angle."""
+        a, d = math.radians(self.target.angle_from_line_deg), self.target.distance_m
+        x = self.launcher.distance_m - d * math.cos(a) if self.target.reference == "muzzle" else d * math.cos(a)
+        return np.array([x, d * math.sin(a), self.target.height_m])
 
     def landing_aim_m(self) -> np.ndarray:
         """Where the ball centre is when it lands on the target (SPEC §5):
         the target centre raised by the ball radius."""
         return self.target_position_m() + np.array([0.0, 0.0, self.ball.radius_m])
+
+    def design_landing_aim_m(self) -> np.ndarray:
+        """`landing_aim_m` of the design's target."""
+        return self.design_target_position_m() + np.array([0.0, 0.0, self.ball.radius_m])

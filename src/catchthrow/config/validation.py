@@ -38,6 +38,10 @@ def _within(value, allowed: Allowed) -> bool:
         )
     if allowed.kind == "vector3":
         return isinstance(value, list) and len(value) == 3 and all(_is_number(x) and math.isfinite(x) for x in value)
+    if allowed.kind == "optional_vector3":
+        return isinstance(value, list) and (
+            not value or (len(value) == 3 and all(_is_number(x) and math.isfinite(x) for x in value))
+        )
     if allowed.kind == "angles":
         return (
             isinstance(value, list) and 1 <= len(value) <= allowed.max_count
@@ -197,15 +201,24 @@ def _cross_field_checks(s: Scenario, check_reach: bool) -> None:
     )
     if check_reach:
         T = s.target
-        target = s.target_position_m()
-        horizontal = float(np.hypot(target[0], target[1]))
-        limit = max_throw_range_m(s.robot.base_height_m + _MAX_RELEASE_ABOVE_BASE_M - T.height_m)
-        _require(
-            horizontal <= limit,
-            "target.distance_m", T.distance_m,
-            f"a target within {limit:.2f} m of the robot base (this one is {horizontal:.2f} m away,"
-            " beyond any iiwa 14 throw)",
-        )
+        for key, value, target in (
+            ("target.distance_m", T.distance_m, s.design_target_position_m()),
+            ("target.throw_to_m", T.throw_to_m, s.target_position_m() if T.throw_to_m else None),
+        ):
+            if target is None:
+                continue
+            horizontal = float(np.hypot(target[0], target[1]))
+            limit = max_throw_range_m(s.robot.base_height_m + _MAX_RELEASE_ABOVE_BASE_M - float(target[2]))
+            _require(
+                horizontal <= limit, key, value,
+                f"a target within {limit:.2f} m of the robot base (this one is {horizontal:.2f} m away,"
+                " beyond any iiwa 14 throw)",
+            )
+    throw_to = s.target.throw_to_m
+    _require(
+        not throw_to or 0.0 <= throw_to[2] <= 2.0, "target.throw_to_m", throw_to,
+        "a target plane 0 to 2 m above the floor (z, the third value)",
+    )
 
 
 def validate(s: Scenario, *, check_reach: bool = True) -> None:

@@ -2,7 +2,9 @@
 `uct` design (cubic) and its release library (none where no release state
 reaches the target: `paper_floor`); for `default` also the quintic design;
 and the design and library of examples/02's scenario of one's own
-(`side_target.yaml` here), so that the example starts at once.
+(`side_target.yaml` here), so that the example starts at once; and the
+target library of the default robot setup, for targets given at run time
+(`target_library_*.json`, planning/target_library.py).
 The JSON files here are the design cache's own files (`planning/design.py`),
 named by the same key (the design's inputs and code), written by
 `scripts/dev/ship_designs.py` from this commit's code.

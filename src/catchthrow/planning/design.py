@@ -110,6 +110,7 @@ NOT_DESIGN_INPUTS = frozenset(
         "ball.mass_kg",  # the design flies the ball by eq. (11): only its radius (the landing aim) enters
         "ball.restitution",
         "target.tolerance_m",  # the design aims at the centre; the tolerance only judges a trial
+        "target.throw_to_m",  # a run-time target: the trial re-aims the design (planning/retarget.py)
         "gripper",
         "catch.epsilon_c_m",  # grasp confirmation, replanning and commit happen in the trial only
         "catch.replan_period_s",
@@ -284,7 +285,7 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
     # A target no release state reaches within the allowed joint speed (e.g.
     # `paper_floor`): say so at once instead of failing every multistart of
     # the coverage design below (minutes, for the same answer).
-    reachable, _ = min_speed_release(base, scenario.landing_aim_m(), seed=scenario.random_seed)
+    reachable, _ = min_speed_release(base, scenario.design_landing_aim_m(), seed=scenario.random_seed)
     if reachable is None or reachable.speed_fraction > scenario.throw.release_speed_fraction_max:
         return design
     for _ in range(2):
@@ -292,7 +293,7 @@ def compute_design(scenario: Scenario) -> ThrowDesign:
         states = _design_catch_states(scenario, q_ready, launches, _rated_throw_ratio(scenario, design, "uct"))
         fixed = plan_fixed_release(
             base,
-            scenario.landing_aim_m(),
+            scenario.design_landing_aim_m(),
             states,
             release_offset_s=scenario.throw.release_offset_s,
             final_offset_s=scenario.throw.final_offset_s,
@@ -326,7 +327,7 @@ def compute_library(scenario: Scenario, design: ThrowDesign) -> ReleaseLibrary |
             states,
             design.fixed_release,
             scenario.base_position_m(),
-            scenario.landing_aim_m(),
+            scenario.design_landing_aim_m(),
             order=th.order,
             tail_s=th.final_offset_s - th.release_offset_s,
             speed_fraction_max=th.release_speed_fraction_max,

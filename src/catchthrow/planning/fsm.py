@@ -180,7 +180,7 @@ class FsmSettings:
             dynamic=dynamic,
             trims=dynamic and scenario.throw.release_trim == "tactile",
             base_m=scenario.base_position_m(),
-            landing_z_m=scenario.target.height_m + scenario.ball.radius_m,
+            landing_z_m=float(scenario.landing_aim_m()[2]),
             throw_velocity_limit_radps=throw_velocity_limit_radps(scenario),
             close_lead_s=close_lead_s(scenario),
             ee_velocity_fraction=scenario.catch.ee_velocity_fraction,

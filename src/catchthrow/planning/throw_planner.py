@@ -21,6 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from catchthrow.planning import online_release
+from catchthrow.planning.run_time_target import design_for_scenario
 from catchthrow.planning.throw import ThrowPlan, ThrowRejected, plan_throw, throw_speed_ratio_fn
 from catchthrow.planning.throw_design import ThrowDesign
 
@@ -49,11 +50,14 @@ class ThrowPlanner(abc.ABC):
 
 
 class ScenarioThrowPlanner(ThrowPlanner):
-    """The scenario's `throw.planner` with its offline `design`."""
+    """The scenario's `throw.planner` with its offline `design`, re-aimed
+    once here when the scenario gives its target at run time
+    (`target.throw_to_m`, planning/retarget.py: milliseconds, before the
+    first catch, outside the transition)."""
 
     def __init__(self, scenario, design: ThrowDesign):
         self.scenario = scenario
-        self.design = design
+        self.design = design_for_scenario(design, scenario)
 
     def plan(self, t_c_s, q_c, qd_c, qdd_c) -> ThrowPlan | ThrowRejected:
         return plan_throw(self.scenario, self.design, t_c_s, q_c, qd_c, qdd_c)

@@ -135,7 +135,7 @@ class SimulationMonitor:
         g = scenario.gripper
         self._close_time_s = max((g.open_width_m - g.closed_width_m) / 2 / g.finger_speed_mps, 1e-3)
         self._grip_capacity_n = kinematic_ball.grip_capacity_n(g.friction_coefficient, g.grip_force_n)
-        self._landing_z_m = scenario.target.height_m + scenario.ball.radius_m
+        self._landing_z_m = float(scenario.landing_aim_m()[2])
         # Ride state: where in G the ball was caught, and the last ride step
         # (the grip-force check differences the ball velocity across steps).
         self._p_G_caught_m: np.ndarray | None = None

@@ -1,0 +1,94 @@
+"""The throw-coverage report: reads OUT/pairs.jsonl (coverage.throw_coverage), writes
+OUT/throw_coverage.md, one heat map per target height and throw_coverage_summary.json."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from catchthrow.coverage.throw_coverage import summary
+
+PANELS = ("throwable by the oracle", "thrown by the planner", "throwable, not thrown")
+
+
+def _shares(rows: list[dict]) -> tuple[list, list, list[np.ndarray]]:
+    ds = sorted({r["distance_m"] for r in rows})
+    bs = sorted({r["bearing_deg"] for r in rows})
+    n, feasible, thrown, missed = (np.zeros((len(ds), len(bs))) for _ in range(4))
+    for r in rows:
+        i, j = ds.index(r["distance_m"]), bs.index(r["bearing_deg"])
+        n[i, j] += 1
+        feasible[i, j] += r["oracle"] == "throwable"
+        thrown[i, j] += r["planner"] == "thrown"
+        missed[i, j] += r["label"] == "planner"
+    return ds, bs, [feasible / n, thrown / n, missed / n]
+
+
+def heat_map(rows: list[dict], height_m: float, out_png: Path) -> Path:
+    ds, bs, shares = _shares(rows)
+    fig = Figure(figsize=(13, 4))
+    FigureCanvasAgg(fig)
+    for k, (title, share) in enumerate(zip(PANELS, shares, strict=True)):
+        ax = fig.add_subplot(1, 3, k + 1)
+        image = ax.imshow(share, origin="lower", vmin=0.0, vmax=1.0, cmap="Reds" if k == 2 else "viridis", aspect="auto")
+        for i in range(len(ds)):
+            for j in range(len(bs)):
+                ax.text(j, i, f"{share[i, j]:.0%}", ha="center", va="center", fontsize=7,
+                        color="white" if (share[i, j] < 0.5) != (k == 2) else "black")
+        ax.set_xticks(range(len(bs)), [f"{b:g}" for b in bs])
+        ax.set_yticks(range(len(ds)), [f"{d:g}" for d in ds])
+        ax.set_xlabel("target bearing from the launcher line (deg)")
+        ax.set_ylabel("target distance from the base (m)")
+        ax.set_title(f"{title} (plane {height_m:g} m)")
+        fig.colorbar(image, ax=ax, fraction=0.046)
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=110)
+    return out_png
+
+
+def _line(name: str, s: dict) -> str:
+    share = "—" if s["planner_share_of_feasible"] is None else f"{s['planner_share_of_feasible']:.1%}"
+    lab = s["labels"]
+    return (f"| {name} | {s['pairs']} | {s['oracle_feasible']} ({s['oracle_share']:.0%}) | {share} | "
+            f"{lab['planner']} | {lab['physics']} | {lab['oracle_miss']} |")
+
+
+def write_throw_coverage_report(out_dir: str | Path) -> Path:
+    out = Path(out_dir)
+    rows = [json.loads(line) for line in (out / "pairs.jsonl").read_text().splitlines() if line]
+    whole = summary(rows)
+    heights = sorted({r["height_m"] for r in rows})
+    lines = [
+        "# Throw coverage", "",
+        "Each (catch state, target) pair: can any throw land there (the throw oracle), and does the planner "
+        "(`uct_online`, the target given at run time) throw? Labels: `planner` = the planner refuses where the "
+        "oracle has a throw; `physics` = neither finds one; `oracle_miss` = the planner throws where the "
+        "oracle found none.", "",
+        "| targets | pairs | oracle: throwable | planner: thrown, of those | planner refuses, oracle throws | "
+        "neither | planner only |",
+        "|---|---|---|---|---|---|---|",
+        _line("all", whole),
+    ]
+    for z in heights:
+        lines.append(_line(f"plane {z:g} m", summary([r for r in rows if r["height_m"] == z])))
+    near = [r for r in rows if abs(r["bearing_deg"]) <= 30.0 + 1e-9]
+    lines.append(_line("bearing within ±30°", summary(near)))
+    lines.append("")
+    for z in heights:
+        png = heat_map([r for r in rows if r["height_m"] == z], z, out / f"throw_coverage_plane_{z:g}m.png")
+        lines += [f"![plane {z:g} m]({png.name})", ""]
+    misses = [r for r in rows if r["label"] == "planner"]
+    if misses:
+        lines += ["## Pairs the oracle throws and the planner refuses", "",
+                  "| target (m) | catch state | oracle's throw | margin | planner |", "|---|---|---|---|---|"]
+        lines += [f"| {[round(x, 3) for x in r['target_m']]} | {r['catch_state']} | {r['oracle_order']} | "
+                  f"{r['oracle_margin']:.3f} | {r['planner']} |" for r in misses]
+        lines.append("")
+    path = out / "throw_coverage.md"
+    path.write_text("\n".join(lines) + "\n")
+    (out / "throw_coverage_summary.json").write_text(json.dumps(whole, indent=2) + "\n")
+    return path

@@ -1,0 +1,111 @@
+"""A target given at run time (`target.throw_to_m`, `--target_m`): no design made for it, the
+design's releases re-aimed, the trial judged there."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from catchthrow.config import load_scenario, with_overrides
+from catchthrow.planning.design import design_key, load_design
+from catchthrow.planning.release import release_state
+from catchthrow.planning.retarget import retarget_release
+from catchthrow.planning.run_time_target import design_for_scenario
+from catchthrow.planning.target_library import load_target_library
+from catchthrow.planning.throw import ThrowPlan
+from catchthrow.planning.throw_planner import ScenarioThrowPlanner
+from catchthrow.robot.limits import VELOCITY_LIMIT_RADPS
+
+
+@pytest.fixture(scope="module")
+def online():
+    scenario = load_scenario(scenario_name="default", scenario_text="throw: {planner: uct_online}")
+    return scenario, load_design(scenario)
+
+
+def _at(scenario, target_m):
+    return with_overrides(scenario, target={"throw_to_m": list(target_m)})
+
+
+def test_turning_joint_1_turns_the_landing_exactly(online):
+    """Bearing is free: the same throw turned by joint 1 lands on the turned target, with the same joint speeds."""
+    scenario, design = online
+    entry = design.library.entries[0]
+    base, aim = scenario.base_position_m(), scenario.design_landing_aim_m()
+    a = math.radians(25.0)
+    turned = np.array([aim[0] * math.cos(a) - aim[1] * math.sin(a), aim[0] * math.sin(a) + aim[1] * math.cos(a), aim[2]])
+    q_r, qd_r = retarget_release(entry.q_r_rad, entry.qd_r_radps, base_m=base, design_aim_m=aim, aim_m=turned)
+    assert q_r[0] == pytest.approx(entry.q_r_rad[0] + a, abs=1e-12)
+    assert np.allclose(qd_r, entry.qd_r_radps, atol=1e-9)
+    assert release_state(q_r, qd_r, base, turned).landing_error_m < 1e-6
+
+
+@pytest.mark.parametrize("target_m", [(1.126, 0.65, 0.0), (1.6, -0.3, 0.0), (1.2, 0.3, 0.4)])
+def test_every_release_of_a_re_aimed_design_lands_on_the_new_target(online, target_m):
+    """Bearing (30°), distance (1.63 m) and a raised plane (0.4 m): every release state the planners
+    may pick lands there by eq. (11), within rated speed, and the design for it was not recomputed."""
+    scenario, design = online
+    moved_scenario = _at(scenario, target_m)
+    moved = design_for_scenario(design, moved_scenario)
+    aim = moved_scenario.landing_aim_m()
+    assert moved.library is not None and len(moved.library) > 0
+    for e in moved.library.entries:
+        assert release_state(e.q_r_rad, e.qd_r_radps, moved_scenario.base_position_m(), aim).landing_error_m < 1e-6
+        assert np.max(np.abs(e.qd_r_radps) / VELOCITY_LIMIT_RADPS) <= 1.0
+    fixed = moved.fixed_release.release
+    assert release_state(fixed.q_r_rad, fixed.qd_r_radps, moved_scenario.base_position_m(), aim).landing_error_m < 1e-6
+    assert design_key(moved_scenario) == design_key(scenario)  # the same design: none made for the target
+
+
+def test_a_farther_target_is_thrown_with_the_shipped_target_library(online):
+    """1.7 m is beyond what the design's own releases reach once re-aimed (they are within a few
+    per cent of rated speed for 1.3 m): the target library's entries make the throw."""
+    scenario, design = online
+    assert load_target_library(scenario) is not None, "no target library shipped for the default setup"
+    far = _at(scenario, (1.7, 0.0, 0.0))
+    from catchthrow.planning.retarget import retarget_design
+
+    own_only = retarget_design(design, base_m=far.base_position_m(), design_aim_m=far.design_landing_aim_m(),
+                               aim_m=far.landing_aim_m())
+    assert own_only.library is None or len(own_only.library) == 0
+    planner = ScenarioThrowPlanner(far, design)
+    thrown = [isinstance(planner.plan(0.0, np.asarray(q), np.asarray(qd), np.zeros(7)), ThrowPlan)
+              for q, qd in design.catch_states[:8]]
+    # Measured: 5 of these 8 (the throw oracle finds a throw from all 8: docs/throw-coverage.md).
+    assert sum(thrown) >= 4, thrown
+
+
+def test_a_trial_with_its_target_on_the_command_line_lands_there(tmp_path):
+    """`catchthrow trial --target_m`: physics (dynamic), the target 30° off the line, no design computed
+    (the cache the run may write to stays empty of designs)."""
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    out = tmp_path / "trial"
+    target = [1.126, 0.65, 0.0]
+    done = subprocess.run(
+        [sys.executable, "-m", "catchthrow.cli", "trial", "--seed", "301", "--planner", "uct_online",
+         "--scenario_text", "perception: {mode: ground_truth}", "--target_m", ",".join(map(str, target)),
+         "--out", str(out)],
+        capture_output=True, text=True, timeout=600, env={**os.environ, "CATCHTHROW_CACHE": str(cache)},
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    record = json.loads((out / "record.json").read_text())
+    assert record["target_m"] == target
+    assert record["success"], record.get("failure")
+    assert record["landing_error_m"] < 0.041
+    assert not [p.name for p in cache.iterdir() if p.name.startswith(("throw_design", "release_library"))]
+
+
+def test_a_bad_target_is_one_line_and_exit_2(tmp_path):
+    for bad, key in (("1,2", "--target_m"), ("9,0,0", "--target_m"), ("1,0,5", "--target_m")):
+        done = subprocess.run(
+            [sys.executable, "-m", "catchthrow.cli", "trial", "--target_m", bad, "--out", str(tmp_path / "t")],
+            capture_output=True, text=True, timeout=120,
+        )
+        assert done.returncode == 2, (bad, done.stderr)
+        assert len(done.stderr.strip().splitlines()) == 1 and key in done.stderr, done.stderr
+        assert not (tmp_path / "t").exists()
