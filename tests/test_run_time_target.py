@@ -17,7 +17,7 @@ from catchthrow.planning.retarget import retarget_release
 from catchthrow.planning.run_time_target import design_for_scenario
 from catchthrow.planning.target_library import load_target_library
 from catchthrow.planning.throw import ThrowPlan
-from catchthrow.planning.throw_planner import ScenarioThrowPlanner
+from catchthrow.planning.throw_planner import ScenarioThrowPlanner, ThrowPlanner
 from catchthrow.robot.limits import VELOCITY_LIMIT_RADPS
 
 
@@ -109,3 +109,65 @@ def test_a_bad_target_is_one_line_and_exit_2(tmp_path):
         assert done.returncode == 2, (bad, done.stderr)
         assert len(done.stderr.strip().splitlines()) == 1 and key in done.stderr, done.stderr
         assert not (tmp_path / "t").exists()
+
+
+def test_a_committed_catch_prepares_its_release_and_the_next_replaces_it(online):
+    """On the 0.4 m table, 14° off the line, no re-aimed library release suits these catch states
+    (config_mismatch for all 8 without preparation; the oracle throws from all 8). Prepared for the
+    planned catch state, the planner throws; each preparation replaces the last, so a reused diagram's
+    next trial never sees it; the hardware controller's planner (prepares=False) does not prepare."""
+    scenario, design = online
+    table = _at(scenario, (1.2, 0.3, 0.4))
+    states = [(np.asarray(q), np.asarray(qd)) for q, qd in design.catch_states[:4]]
+    unprepared = ScenarioThrowPlanner(table, design, prepares=False)
+    assert not any(isinstance(unprepared.plan(0.0, q, qd, np.zeros(7)), ThrowPlan) for q, qd in states)
+    planner = ScenarioThrowPlanner(table, design)
+    base = len(planner.design.library)
+    thrown = 0
+    for q, qd in states:
+        planner.prepare(q, qd)
+        assert len(planner.design.library) == base + 1
+        thrown += isinstance(planner.plan(0.0, q, qd, np.zeros(7)), ThrowPlan)
+    assert thrown >= 3
+    # The design target needs no preparation: nothing changes.
+    plain = ScenarioThrowPlanner(scenario, design)
+    plain.prepare(*states[0])
+    assert plain.design is design
+
+
+def test_the_fsm_prepares_once_per_catch_its_lead_before_the_intercept():
+    from catchthrow.planning import fsm as fsm_mod
+    from catchthrow.planning.catch import CatchPlan
+
+    calls = []
+
+    class Recording(ThrowPlanner):
+        def plan(self, *a):
+            raise AssertionError("not confirmed in this test")
+
+        def prepare(self, q_i, qd_i):
+            calls.append(np.asarray(q_i).copy())
+
+    scenario = load_scenario(scenario_name="default", scenario_text="simulation: {fidelity: kinematic}")
+    settings = fsm_mod.FsmSettings.of_scenario(scenario, np.zeros(7))
+    plan = CatchPlan(t_plan_s=0.1, t_intercept_s=0.5, q_intercept_rad=np.ones(7), qd_intercept_radps=np.zeros(7),
+                     p_intercept_m=np.array([5.0, 5.0, 5.0]), trajectory=None, peak_speed_ratio=0.5)
+
+    class Seen:
+        def catch_plan(self):
+            return plan
+
+        def arm_state(self):
+            return np.zeros(7), np.zeros(7)
+
+        def prediction(self):
+            return None
+
+    state = fsm_mod.FsmState(mode=fsm_mod.Mode.PRE_GRASP)
+    lead = 0.5 - fsm_mod.PREPARE_LEAD_S
+    for t in (lead - 0.02, lead - 0.01):
+        state = fsm_mod.step(state, t, Seen(), settings, Recording())
+    assert not calls
+    for t in (lead, lead + 0.01, 0.44):
+        state = fsm_mod.step(state, t, Seen(), settings, Recording())
+    assert len(calls) == 1 and state.prepared_for_plan_s == 0.1

@@ -9,7 +9,8 @@ scenario's launcher). For each (catch state, target) pair:
 
 - the oracle (coverage/throw_oracle.py) says whether any throw lands there;
 - the scenario's Level 3 planner (`uct_online`) is given the target at run
-  time (`target.throw_to_m`) and plans from the catch state, as at t_c;
+  time (`target.throw_to_m`), prepares for the catch state as when a catch
+  is committed (ThrowPlanner.prepare), and plans from it, as at t_c;
 - the label: `thrown` (the planner throws), `physics` (the planner refuses
   and the oracle finds no throw either), `planner` (the planner refuses
   where the oracle has a witness), or `oracle_miss` (the planner throws
@@ -89,6 +90,7 @@ def target_rows(scenario_yaml: str, target_m: tuple[float, float, float], states
     for k, (q_c, qd_c) in enumerate(states):
         q_c, qd_c = np.asarray(q_c, float), np.asarray(qd_c, float)
         answer = throwability(q_c, qd_c, aim, base_m=base, tail_s=tail_s, seed=seed)
+        planner.prepare(q_c, qd_c)  # as when the catch is committed: the planned catch state, before t_c
         plan = planner.plan(0.0, q_c, qd_c, np.zeros(7))
         thrown = isinstance(plan, ThrowPlan)
         rows.append({

@@ -100,7 +100,9 @@ class HardwareController:
         self.design = load_design(scenario)
         self.q_ready = np.asarray(self.design.q_ready_rad, float)
         self.settings = FsmSettings.of_scenario(scenario, self.q_ready)
-        self.throw_planner = ScenarioThrowPlanner(scenario, self.design)
+        # No release preparation inside a 5 ms tick (it takes ~0.2 s): a run-time target throws
+        # from its re-aimed library only here.
+        self.throw_planner = ScenarioThrowPlanner(scenario, self.design, prepares=False)
         self.throw_planner.warm_up()
         self.planning = CatchPlanningProcess(dump_scenario(scenario))
         # How long before t_r the WSG's opening starts: measured on the simulated gripper unless given.

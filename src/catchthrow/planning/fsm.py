@@ -52,6 +52,10 @@ from catchthrow.robot import kinematics, models
 
 # A ball that has not been caught this long after the planned intercept is gone.
 MISS_GRACE_S = 0.08
+# The throw planner prepares (ThrowPlanner.prepare) for the catch plan in force this long before
+# its intercept, or at the first plan when it comes later: longer than the preparation takes in
+# real time (docs/throw-coverage.md measures it), so that its work is done by t_c.
+PREPARE_LEAD_S = 0.4
 # Dynamic fidelity: the fingers have stalled on something when the opening
 # shrinks slower than this, while at least this much wider than fully closed.
 STALL_SPEED_MPS = 0.02
@@ -126,6 +130,7 @@ class FsmState:
     # (planning.release_clearance; None until checked), and the wrist turn that made it so (rad).
     release_clearance: Clearance | None = None
     release_turn_rad: float = 0.0
+    prepared_for_plan_s: float | None = None  # the catch plan (its t_plan_s) the throw planner prepared for
 
     def __deepcopy__(self, memo):
         # Immutable by construction (frozen, replaced on change, arrays never
@@ -247,6 +252,13 @@ def _pre_grasp(fsm: FsmState, t: float, observed: Observations, settings: FsmSet
     plan = observed.catch_plan()
     if isinstance(plan, NoCatch):
         return fsm.fail(t, plan.reason, plan.message)
+    if (
+        isinstance(plan, CatchPlan) and fsm.prepared_for_plan_s is None
+        and t >= plan.t_intercept_s - PREPARE_LEAD_S - 1e-9
+    ):
+        # The planned catch state, once per trial, early enough that the work is done before t_c.
+        throw_planner.prepare(plan.q_intercept_rad, plan.qd_intercept_radps)
+        fsm = replace(fsm, prepared_for_plan_s=plan.t_plan_s)
     q, qd = observed.arm_state()
     p_c = kinematics.point_position(q) + settings.base_m
     # p_o: where perception says the ball is now (its published path at t,

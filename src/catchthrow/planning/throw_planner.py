@@ -16,17 +16,27 @@ given, lets the grasp selector prefer the catches it can throw from.
 from __future__ import annotations
 
 import abc
+import dataclasses as dc
 from collections.abc import Callable
 
 import numpy as np
 
+from catchthrow.config.schema import LEVEL3_PLANNERS
 from catchthrow.planning import online_release
+from catchthrow.planning.hermite import TRAJECTORY_ORDERS, CubicHermiteTrajectory
+from catchthrow.planning.release_design import ReleaseProblem, release_of, release_x
+from catchthrow.planning.release_library import ACCELERATION_SCALE, LibraryEntry, ReleaseLibrary
 from catchthrow.planning.run_time_target import design_for_scenario
 from catchthrow.planning.throw import ThrowPlan, ThrowRejected, plan_throw, throw_speed_ratio_fn
 from catchthrow.planning.throw_design import ThrowDesign
+from catchthrow.robot.limits import THROW_SPEED_FRACTION
 
 # How many throws the scenario's planner plans before its first catch (see `ScenarioThrowPlanner.warm_up`).
 WARM_UP_THROWS = 16
+# `ScenarioThrowPlanner.prepare`: the release times tried, and each solve's iteration bound.
+PREPARE_RELEASE_OFFSETS_S = (0.45, 0.60)
+PREPARE_ITERATIONS = 30
+PREPARE_SAMPLES = (16, 5)  # of the throw and of its tail: the exact check at t_c decides
 
 
 class ThrowPlanner(abc.ABC):
@@ -48,6 +58,13 @@ class ThrowPlanner(abc.ABC):
         controller would do before it goes live. Nothing by default."""
         return None
 
+    def prepare(self, q_i: np.ndarray, qd_i: np.ndarray) -> None:
+        """Called once per catch, fsm.PREPARE_LEAD_S before the planned
+        intercept (or at the first catch plan, when that comes later), with
+        the planned catch state: work the planner may do before t_c, outside
+        the transition. Nothing by default."""
+        return None
+
 
 class ScenarioThrowPlanner(ThrowPlanner):
     """The scenario's `throw.planner` with its offline `design`, re-aimed
@@ -55,15 +72,50 @@ class ScenarioThrowPlanner(ThrowPlanner):
     (`target.throw_to_m`, planning/retarget.py: milliseconds, before the
     first catch, outside the transition)."""
 
-    def __init__(self, scenario, design: ThrowDesign):
+    def __init__(self, scenario, design: ThrowDesign, *, prepares: bool = True):
         self.scenario = scenario
         self.design = design_for_scenario(design, scenario)
+        # A run-time target's Level 3 library, to which `prepare` adds one entry per catch.
+        self._run_time_library = self.design.library if scenario.target.throw_to_m else None
+        self._prepares = prepares and self._run_time_library is not None and scenario.throw.planner in LEVEL3_PLANNERS
 
     def plan(self, t_c_s, q_c, qd_c, qdd_c) -> ThrowPlan | ThrowRejected:
         return plan_throw(self.scenario, self.design, t_c_s, q_c, qd_c, qdd_c)
 
     def speed_ratio(self):
         return throw_speed_ratio_fn(self.scenario, self.design)
+
+    def prepare(self, q_i, qd_i) -> None:
+        """For a target given at run time, whose library was not built for
+        this launcher's catches: a release for the planned catch state, added
+        to the run-time library for t_c. The release library's min-max
+        problem for that one state (planning.release_design.ReleaseProblem),
+        warm-started from the nearest entry, at PREPARE_RELEASE_OFFSETS_S in
+        turn until one is within THROW_SPEED_FRACTION: at most two solves,
+        bounded by their iterations (the release time is then shortened at
+        t_c, as for any entry). It replaces the previous catch's, so a trial
+        never sees another's."""
+        if not self._prepares:
+            return
+        library, sc = self._run_time_library, self.scenario
+        nearest = library.nearest(q_i, qd_i, 1)[0]
+        state = (np.asarray(q_i, float), np.asarray(qd_i, float))
+        entry = None
+        for offset in PREPARE_RELEASE_OFFSETS_S:
+            problem = ReleaseProblem(
+                sc.base_position_m(), sc.landing_aim_m(), release_offset_s=offset,
+                final_offset_s=offset + library.tail_s, speed_fraction_max=THROW_SPEED_FRACTION,
+                order_cls=TRAJECTORY_ORDERS.get(sc.throw.order, CubicHermiteTrajectory),
+                acceleration_scale=ACCELERATION_SCALE, samples=PREPARE_SAMPLES,
+            )
+            x = problem.solve([state], release_x(nearest.q_r_rad, nearest.qd_r_radps), maxiter=PREPARE_ITERATIONS)
+            if x is not None and x[14] <= THROW_SPEED_FRACTION:
+                q_r, qd_r = release_of(x)
+                entry = LibraryEntry(state[0].tolist(), state[1].tolist(), q_r.tolist(), qd_r.tolist(), offset,
+                                     float(x[14]))
+                break
+        entries = library.entries + ([entry] if entry is not None else [])
+        self.design = dc.replace(self.design, library=ReleaseLibrary(entries, library.tail_s))
 
     def warm_up(self) -> None:
         """Plan WARM_UP_THROWS throws from the design's catch states, and drop
