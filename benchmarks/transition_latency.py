@@ -3,6 +3,7 @@ trajectory (the planner's work at GRASP_SUCCESS), over sampled (q_c, q̇_c).
 
 Usage:
     python benchmarks/transition_latency.py [--samples 1000] [--scenario_name default] [--busy_workers 2 [--busy_nice 19]] [--cold]
+    python benchmarks/transition_latency.py --target_m X,Y,Z [--samples 200]   # a target given at run time
 
 Prints p50/p99/max per planner × order (uct, uct_library, uct_online with
 cubic / quintic / ruckig, sequential cubic), the cubic build and check
@@ -90,6 +91,43 @@ def _busy(n: int, scenario_name: str, nice: int):
     return proc
 
 
+def _run_time_target(scenario, target_m, args) -> int:
+    """`uct_library` and `uct_online` (cubic) with the target given at run time: each sample's
+    release prepared first (ThrowPlanner.prepare, untimed: it runs before t_c), then the
+    transition timed. Also the preparation's own wall time."""
+    from catchthrow.config import with_overrides
+    from catchthrow.planning.throw_planner import ScenarioThrowPlanner
+
+    rng = np.random.default_rng(scenario.random_seed)
+    fixed_design = load_design(scenario)
+    samples = _samples(fixed_design, args.samples, rng)
+    gc.freeze()
+    busy = _busy(args.busy_workers, args.scenario_name, args.busy_nice) if args.busy_workers else None
+    try:
+        print(f"scenario {scenario.name}, target {target_m} given at run time: {args.samples} samples; "
+              f"{args.busy_workers} trial workers busy beside")
+        for planner_name in ("uct_library", "uct_online"):
+            s = with_overrides(scenario, target={"throw_to_m": target_m}, throw={"planner": planner_name})
+            planner = ScenarioThrowPlanner(s, load_design(s))
+            planner.warm_up()
+            times, prepare, ok = [], [], 0
+            for q_c, qd_c in samples:
+                t0 = time.perf_counter()
+                planner.prepare(q_c, qd_c)
+                t1 = time.perf_counter()
+                plan = planner.plan(0.0, q_c, qd_c, np.zeros(7))
+                times.append(time.perf_counter() - t1)
+                prepare.append(t1 - t0)
+                ok += isinstance(plan, ThrowPlan)
+            _row(f"{planner_name} cubic", np.array(times) * 1e3, ok, len(samples))
+            _row("  its preparation", np.array(prepare) * 1e3, ok, len(samples))
+    finally:
+        if busy is not None:
+            busy.terminate()
+            busy.wait()
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--samples", type=int, default=1000)
@@ -99,8 +137,12 @@ def main():
                     help="evict the processor's caches before each sample (as a trial's one transition finds them)")
     ap.add_argument("--busy_nice", type=int, default=0,
                     help="niceness of the busy workers (19: below the planner, as a real-time planner runs)")
+    ap.add_argument("--target_m", default=None,
+                    help="X,Y,Z: the Level 3 planners only, throwing to this run-time target (each sample prepared first)")
     args = ap.parse_args()
     scenario = load_scenario(scenario_name=args.scenario_name)
+    if args.target_m:
+        return _run_time_target(scenario, [float(x) for x in args.target_m.split(",")], args)
     rng = np.random.default_rng(scenario.random_seed)
     designs = {}
     for planner in ("uct", "uct_library", "uct_online"):
@@ -155,4 +197,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

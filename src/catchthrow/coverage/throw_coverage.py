@@ -84,7 +84,7 @@ def target_rows(scenario_yaml: str, target_m: tuple[float, float, float], states
     planner = ScenarioThrowPlanner(scenario, load_design(scenario))
     base, aim = scenario.base_position_m(), scenario.landing_aim_m()
     tail_s = scenario.throw.final_offset_s - scenario.throw.release_offset_s
-    distance = float(np.hypot(target_m[0] - base[0], target_m[1] - base[1]))
+    distance = round(float(np.hypot(target_m[0] - base[0], target_m[1] - base[1])), 9)
     bearing = math.degrees(math.atan2(target_m[1] - base[1], target_m[0] - base[0]))
     rows = []
     for k, (q_c, qd_c) in enumerate(states):

@@ -15,12 +15,18 @@ from catchthrow.coverage.throw_coverage import summary
 PANELS = ("throwable by the oracle", "thrown by the planner", "throwable, not thrown")
 
 
+def _cell(r: dict) -> tuple[float, float]:
+    """(distance, bearing) of a row's target, to the grid's precision (not the trigonometry's)."""
+    return round(r["distance_m"], 3), round(r["bearing_deg"], 3)
+
+
 def _shares(rows: list[dict]) -> tuple[list, list, list[np.ndarray]]:
-    ds = sorted({r["distance_m"] for r in rows})
-    bs = sorted({r["bearing_deg"] for r in rows})
+    ds = sorted({_cell(r)[0] for r in rows})
+    bs = sorted({_cell(r)[1] for r in rows})
     n, feasible, thrown, missed = (np.zeros((len(ds), len(bs))) for _ in range(4))
     for r in rows:
-        i, j = ds.index(r["distance_m"]), bs.index(r["bearing_deg"])
+        d, b = _cell(r)
+        i, j = ds.index(d), bs.index(b)
         n[i, j] += 1
         feasible[i, j] += r["oracle"] == "throwable"
         thrown[i, j] += r["planner"] == "thrown"
