@@ -243,7 +243,7 @@ def test_bad_flight_and_state_settings_are_one_line_naming_the_key(text, key, tm
     from catchthrow.cli import main
 
     out = tmp_path / "run"
-    code = main(["experiment", "--scenario_text", text, "--trials", "1", "--out", str(out)])
+    code = main(["experiment", "--scenario_text", text, "--trials", "1", "--preflight", "0", "--out", str(out)])
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and key in err, err
     assert not out.exists()
@@ -254,7 +254,7 @@ def test_the_kinematic_friction_setting_is_refused_where_contact_friction_acts(t
 
     out = tmp_path / "run"
     text = "{simulation: {fidelity: dynamic}, gripper: {friction_coefficient: 0.3}}"
-    assert main(["experiment", "--scenario_text", text, "--trials", "1", "--out", str(out)]) == 2
+    assert main(["experiment", "--scenario_text", text, "--trials", "1", "--preflight", "0", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "gripper.friction_coefficient" in err and "grip_force_n" in err
     assert not out.exists()

@@ -568,7 +568,7 @@ def test_real_trials_sigkill_resume_and_worker_count_give_the_same_records(tmp_p
     other two are mid-trial, and the re-run runs them on both workers."""
     n = 4
     cli = [sys.executable, "-m", "catchthrow.cli", "experiment", "--scenario_name", "default",
-           "--trials", str(n), "--seed", "300"]
+           "--trials", str(n), "--seed", "300", "--preflight", "0"]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(SRC_DIR), os.environ.get("PYTHONPATH", "")]))
     one, two = tmp_path / "workers1", tmp_path / "workers2_killed"
     subprocess.run(cli + ["--workers", "1", "--out", str(one)], env=env, check=True, capture_output=True, timeout=600)
@@ -596,7 +596,7 @@ def test_ctrl_c_of_the_cli_says_one_line_and_no_traceback(tmp_path):
     saved, no traceback (not even the pool thread's at shutdown), workers gone."""
     exe = Path(sys.executable).with_name("catchthrow")
     proc = subprocess.Popen(
-        [str(exe), "experiment", "--scenario_text", "{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}",
+        [str(exe), "experiment", "--preflight", "0", "--scenario_text", "{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}",
          "--trials", "40", "--workers", "2", "--out", str(tmp_path / "run")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
     )

@@ -174,7 +174,7 @@ def test_ray_backend_without_the_extra_is_one_line(tmp_path, capsys, monkeypatch
     out = tmp_path / "out"
     assert main(["sweep", str(sweep_file), "--out", str(out), "--backend", "ray"]) == 2
     assert _one_error_line(capsys) == "catchthrow sweep: --backend ray: needs the ray extra (pip install -e '.[ray]')"
-    assert main(["experiment", "--out", str(out), "--trials", "1", "--backend", "ray"]) == 2
+    assert main(["experiment", "--out", str(out), "--trials", "1", "--preflight", "0", "--backend", "ray"]) == 2
     assert "--backend ray: needs the ray extra (pip install -e '.[ray]')" in capsys.readouterr().err
     assert not out.exists()
 

@@ -237,7 +237,7 @@ def cmd_experiment(args) -> int:
     if args.preflight:
         from catchthrow.coverage.commands import print_preflight
 
-        print_preflight(scenario, list(range(args.seed, min(args.seed + args.preflight, 2**31))))
+        print_preflight(scenario, list(range(args.seed, min(args.seed + args.preflight, 2**31))), force=args.force)
     try:
         summary = run_experiment(
             scenario, trials=args.trials, base_seed=args.seed, workers=args.workers, out_dir=out,

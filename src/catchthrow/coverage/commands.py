@@ -48,11 +48,16 @@ def feasibility_command(scenario, *, starts: int, json_path: str | None, launche
     return 0
 
 
-def print_preflight(scenario, seeds, out=None) -> None:
-    """The experiment's up-front report, before any trial."""
+def print_preflight(scenario, seeds, *, force: bool, out=None) -> None:
+    """The experiment's up-front report, before any trial; none for a target no release state
+    reaches, which the experiment refuses in one line (unless `force`)."""
     import sys
 
     from catchthrow.coverage.preflight import cached_preflight
+    from catchthrow.planning.design import load_design
+
+    if not force and load_design(scenario).fixed_release is None:
+        return
 
     for line in cached_preflight(scenario, seeds).lines():
         print(f"catchthrow experiment: {line}", file=out or sys.stderr, flush=True)
