@@ -100,12 +100,12 @@ HEAT_MAPS = (("elevation_deg", "azimuth_deg"), ("speed_mps", "muzzle_height_m"))
 PANELS = ("catchable by the oracle", "caught by the planner", "catchable, not caught")
 
 
-def heat_map(rows: list[dict], x: str, y: str, out_png: Path) -> Path:
-    """Three panels over (x, y), each cell the share over the other launcher values."""
-    xs, ys, *shares = marginal(rows, x, y)
+def share_panels(shares, titles, xs, ys, xlabel: str, ylabel: str, out_png: Path) -> Path:
+    """Three panels of shares over (xs, ys) (each (len(ys), len(xs)), in [0, 1]), the last in
+    reds (what was missed), each cell labelled with its share; saved to out_png."""
     fig = Figure(figsize=(13, 4))
     FigureCanvasAgg(fig)
-    for k, (title, share) in enumerate(zip(PANELS, shares, strict=True)):
+    for k, (title, share) in enumerate(zip(titles, shares, strict=True)):
         ax = fig.add_subplot(1, 3, k + 1)
         image = ax.imshow(share, origin="lower", vmin=0.0, vmax=1.0, cmap="Reds" if k == 2 else "viridis", aspect="auto")
         for i in range(len(ys)):
@@ -115,14 +115,20 @@ def heat_map(rows: list[dict], x: str, y: str, out_png: Path) -> Path:
                             color="white" if (share[i, j] < 0.5) != (k == 2) else "black")
         ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
         ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
-        ax.set_xlabel(x)
-        ax.set_ylabel(y)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
         ax.set_title(title)
         fig.colorbar(image, ax=ax, fraction=0.046)
     fig.tight_layout()
     out_png = Path(out_png)
     fig.savefig(out_png, dpi=110)
     return out_png
+
+
+def heat_map(rows: list[dict], x: str, y: str, out_png: Path) -> Path:
+    """Three panels over (x, y), each cell the share over the other launcher values."""
+    xs, ys, *shares = marginal(rows, x, y)
+    return share_panels(shares, PANELS, xs, ys, x, y, out_png)
 
 
 def write_coverage_report(out_dir: str | Path, perception: str) -> Path:

@@ -7,9 +7,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
+from catchthrow.coverage.report import share_panels
 from catchthrow.coverage.throw_coverage import summary
 
 PANELS = ("throwable by the oracle", "thrown by the planner", "throwable, not thrown")
@@ -36,24 +35,10 @@ def _shares(rows: list[dict]) -> tuple[list, list, list[np.ndarray]]:
 
 def heat_map(rows: list[dict], height_m: float, out_png: Path) -> Path:
     ds, bs, shares = _shares(rows)
-    fig = Figure(figsize=(13, 4))
-    FigureCanvasAgg(fig)
-    for k, (title, share) in enumerate(zip(PANELS, shares, strict=True)):
-        ax = fig.add_subplot(1, 3, k + 1)
-        image = ax.imshow(share, origin="lower", vmin=0.0, vmax=1.0, cmap="Reds" if k == 2 else "viridis", aspect="auto")
-        for i in range(len(ds)):
-            for j in range(len(bs)):
-                ax.text(j, i, f"{share[i, j]:.0%}", ha="center", va="center", fontsize=7,
-                        color="white" if (share[i, j] < 0.5) != (k == 2) else "black")
-        ax.set_xticks(range(len(bs)), [f"{b:g}" for b in bs])
-        ax.set_yticks(range(len(ds)), [f"{d:g}" for d in ds])
-        ax.set_xlabel("target bearing from the launcher line (deg)")
-        ax.set_ylabel("target distance from the base (m)")
-        ax.set_title(f"{title} (plane {height_m:g} m)")
-        fig.colorbar(image, ax=ax, fraction=0.046)
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=110)
-    return out_png
+    return share_panels(
+        shares, [f"{title} (plane {height_m:g} m)" for title in PANELS], bs, ds,
+        "target bearing from the launcher line (deg)", "target distance from the base (m)", out_png,
+    )
 
 
 def _line(name: str, s: dict) -> str:
