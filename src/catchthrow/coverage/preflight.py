@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from catchthrow.flight.gravity import GRAVITY_MPS2
 from catchthrow.robot import kinematics
 
 WARN_BELOW = 0.5
@@ -63,7 +64,7 @@ class Preflight:
 
 def _path(p0, v0) -> np.ndarray:
     t = np.linspace(0.0, 3.0, 3001)
-    path = p0[None, :] + v0[None, :] * t[:, None] + 0.5 * np.array([0.0, 0.0, -9.81]) * t[:, None] ** 2
+    path = p0[None, :] + v0[None, :] * t[:, None] + 0.5 * GRAVITY_MPS2 * t[:, None] ** 2
     return path[path[:, 2] > 0.0]
 
 
@@ -179,16 +180,16 @@ def _warnings(p: Preflight, passes: list[str], scenario) -> list[str]:
 
 
 def cached_preflight(scenario, seeds) -> Preflight:
-    """`preflight`, kept in the design cache: keyed by the design's key (every
-    design input and the design code), the run-time target, the seeds, the
-    first prediction's time and the oracles' code, so a resumed or repeated
-    run asks once."""
+    """`preflight`, kept in the design cache (the design's own file cache,
+    `planning.design._cached`: atomic, and computed once by processes that
+    ask at the same time): keyed by the design's key (every design input and
+    the design code), the run-time target, the seeds, the first prediction's
+    time and the oracles' code, so a resumed or repeated run asks once."""
     import hashlib
     import json
     from pathlib import Path
 
-    from catchthrow.files import atomic_write
-    from catchthrow.planning.design import cache_dir, code_fingerprint_of_source, design_key
+    from catchthrow.planning.design import _cached, cache_dir, code_fingerprint_of_source, design_key
 
     h = hashlib.sha256()
     h.update(design_key(scenario).encode())
@@ -196,12 +197,10 @@ def cached_preflight(scenario, seeds) -> Preflight:
     here = Path(__file__).parent
     for name in ("preflight.py", "catchability.py", "throw_oracle.py"):
         h.update(code_fingerprint_of_source((here / name).read_text()).encode())
-    path = cache_dir() / f"preflight_{h.hexdigest()[:16]}.json"
-    if path.is_file():
-        d = json.loads(path.read_text())
-        return Preflight(d["seeds"], d["catchable"], d["throwable"], d["catch_reasons"], d["throw_reasons"],
-                         d["warnings"])
-    result = preflight(scenario, list(seeds))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(path, json.dumps(result.to_dict()))
-    return result
+    return _cached(
+        cache_dir() / f"preflight_{h.hexdigest()[:16]}.json", scenario, True,
+        lambda: preflight(scenario, list(seeds)),
+        lambda result: {"preflight": result.to_dict()},
+        lambda d: Preflight(*(d["preflight"][k] for k in (
+            "seeds", "catchable", "throwable", "catch_reasons", "throw_reasons", "warnings"))),
+    )

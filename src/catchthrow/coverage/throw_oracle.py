@@ -46,6 +46,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from catchthrow import seeds
+from catchthrow.flight.gravity import STANDARD_GRAVITY_MPS2
 from catchthrow.planning import ruckig_segment
 from catchthrow.planning.hermite import make_trajectory
 from catchthrow.robot import kinematics
@@ -56,7 +57,6 @@ from catchthrow.robot.limits import (
     VELOCITY_LIMIT_RADPS,
 )
 
-GRAVITY_MPS2 = 9.81
 # Δt_r in [0.2, 0.6] s, most often the answer first (a witness ends the search).
 RELEASE_OFFSETS_S = (0.45, 0.60, 0.30, 0.20)
 ORDERS = ("cubic", "quintic")
@@ -140,7 +140,7 @@ def range_bound_m(base_m, target_height_m: float, speed_fraction: float = THROW_
     reach = float(_axis_to_ball_point_bounds_m()[1])  # from the shoulder (joint 2's origin)
     h = max(shoulder_z + reach - target_height_m, 0.0)
     v = ball_point_speed_bound_mps(speed_fraction)
-    return reach + v / GRAVITY_MPS2 * np.sqrt(v * v + 2.0 * GRAVITY_MPS2 * h)
+    return reach + v / STANDARD_GRAVITY_MPS2 * np.sqrt(v * v + 2.0 * STANDARD_GRAVITY_MPS2 * h)
 
 
 # --- the throw's shape, sampled (affine in the knots) -------------------------------
@@ -214,8 +214,8 @@ def _landing_miss(q_r, qd_r, base_m, target_m) -> np.ndarray:
     _, p, J = kinematics.gripper_pose_point_and_jacobian(q_r)
     p = p + base_m
     v = J[3:] @ qd_r
-    disc = v[2] ** 2 + 2.0 * GRAVITY_MPS2 * (p[2] - target_m[2])
-    tof = (v[2] + np.sqrt(max(disc, 1e-12))) / GRAVITY_MPS2
+    disc = v[2] ** 2 + 2.0 * STANDARD_GRAVITY_MPS2 * (p[2] - target_m[2])
+    tof = (v[2] + np.sqrt(max(disc, 1e-12))) / STANDARD_GRAVITY_MPS2
     return p[:2] + v[:2] * tof - target_m[:2]
 
 
@@ -235,7 +235,7 @@ def _aimed_velocity(q_r, base_m, target_m) -> np.ndarray | None:
         rise = d * np.tan(theta) - dz
         if rise <= 0.0 or d < 1e-6:
             continue
-        t = np.sqrt(2.0 * rise / GRAVITY_MPS2)
+        t = np.sqrt(2.0 * rise / STANDARD_GRAVITY_MPS2)
         horizontal = d / t
         v = np.array([*(d_xy / d * horizontal), horizontal * np.tan(theta)])
         qd = W @ J_v.T @ np.linalg.solve(J_v @ W @ J_v.T + 1e-9 * np.eye(3), v)
