@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import runpy
 import subprocess
 import sys
@@ -11,7 +10,6 @@ from pathlib import Path
 import pytest
 
 import catchthrow
-from catchthrow.records import TrialRecord
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -45,12 +43,7 @@ def test_every_public_name_resolves_and_each_is_imported_only_when_used():
         catchthrow.no_such_name  # noqa: B018
 
 
-def test_01_one_trial_writes_its_record_and_figures(tmp_path):
-    stdout = _run("01_one_trial.py", "--seed", 300, "--out", tmp_path / "out", cwd=tmp_path)
-    rec = TrialRecord.from_json(json.loads((tmp_path / "out" / "record.json").read_text()))
-    assert rec.seed == 300 and rec.planner == "uct"
-    assert len(list((tmp_path / "out").glob("fig*.png"))) == 5
-    assert "seed 300" in stdout and ("success" in stdout or "failed" in stdout)
+# Example 01 runs from a pip-installed package, as a user first runs it: tests/test_install.py.
 
 
 def test_02_own_scenario_runs_from_yaml_and_python_and_its_design_ships():
@@ -80,7 +73,13 @@ def test_03_own_planner_throws_with_its_own_release_time(tmp_path):
 
 
 def test_04_reads_a_run_and_plots(tmp_path):
-    stdout = _run("04_read_a_run.py", cwd=tmp_path)
-    assert "6 trials" in stdout
-    png = tmp_path / "runs" / "example_04" / "landing_errors.png"
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    """The example reads a run given on its command line. (Without one it first
+    runs six trials with `run_experiment`, the call tests/test_experiment.py covers.)"""
+    from catchthrow import load_scenario, run_experiment
+
+    run_dir = tmp_path / "run"
+    scenario = load_scenario(scenario_text="{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}")
+    run_experiment(scenario, trials=3, base_seed=300, workers=1, out_dir=run_dir, progress=False)
+    stdout = _run("04_read_a_run.py", run_dir, cwd=tmp_path)
+    assert f"{run_dir}: 3 trials" in stdout
+    assert (run_dir / "landing_errors.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

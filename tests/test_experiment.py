@@ -563,12 +563,15 @@ def test_ctrl_c_stops_cleanly_and_leaves_a_valid_file(scenario, tmp_path):
 def test_real_trials_sigkill_resume_and_worker_count_give_the_same_records(tmp_path):
     """The real CLI on real trials: killed mid-run with SIGKILL and re-run
     (2 workers) ends with the same records as an uninterrupted 1-worker run.
-    The default scenario (dynamic, camera: a worker of two renders on one
-    thread, the lone worker on two). Four seeds: killed after two lines, the
-    other two are mid-trial, and the re-run runs them on both workers."""
+    The default scenario's camera (a worker of two renders on one thread, the
+    lone worker on two), state-written: what is tested is the run, not the
+    fidelity, and the dynamic trial costs twice as much. Four seeds: killed
+    after two lines, the other two are mid-trial, and the re-run runs them on
+    both workers."""
     n = 4
     cli = [sys.executable, "-m", "catchthrow.cli", "experiment", "--scenario_name", "default",
-           "--trials", str(n), "--seed", "300", "--preflight", "0"]
+           "--scenario_text", "simulation: {fidelity: kinematic}", "--trials", str(n), "--seed", "300",
+           "--preflight", "0"]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(SRC_DIR), os.environ.get("PYTHONPATH", "")]))
     one, two = tmp_path / "workers1", tmp_path / "workers2_killed"
     subprocess.run(cli + ["--workers", "1", "--out", str(one)], env=env, check=True, capture_output=True, timeout=600)

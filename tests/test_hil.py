@@ -70,10 +70,13 @@ def _wait_gone(pids, timeout_s: float = 10.0) -> set[int]:
 
 
 def test_a_short_hil_run_goes_through_two_processes_over_udpm(tmp_path):
+    # A quarter of real time: the uct_online planner keeps up with the 5 ms tick with two busy
+    # processes beside it (measured: both seeds caught and on target, achieved rate 0.24).
+    rate = 0.25
     out = tmp_path / "hil"
     proc = subprocess.run(
         [sys.executable, "-m", "catchthrow", "hil", "--trials", "2", "--seed", "301", "--out", str(out),
-         "--planner", "uct_online", "--realtime_rate", "0.1", "--wsg_period_s", "0.001"],
+         "--planner", "uct_online", "--realtime_rate", str(rate), "--wsg_period_s", "0.001"],
         capture_output=True, text=True, timeout=600,
     )
     assert proc.returncode == 0, proc.stderr[-2000:] + (out / "station.log").read_text()[-2000:]
@@ -98,7 +101,7 @@ def test_a_short_hil_run_goes_through_two_processes_over_udpm(tmp_path):
     assert max(moved) > 0.2, moved
     assert any(r.caught for r in records), [r.failure for r in records]
     summary = json.loads((out / "hil_summary.json").read_text())
-    assert 0.0 < summary["realtime_rate_achieved"] <= 0.15
+    assert 0.0 < summary["realtime_rate_achieved"] <= 1.2 * rate
     report = subprocess.run([sys.executable, "-m", "catchthrow", "report", str(out)], capture_output=True, text=True,
                             timeout=300)
     assert report.returncode == 0, report.stderr[-2000:]

@@ -51,18 +51,24 @@ def test_pip_install_with_no_extras_runs_a_trial_and_example_01(tmp_path):
     work = tmp_path / "work"  # outside the checkout: the venv's catchthrow is the one imported
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    # The entry point and the shipped scenarios and designs (the state-written ground-truth trial: the least work).
     trial = subprocess.run(
-        [exe, "trial", "--seed", "300", "--scenario_text", "perception: {mode: ground_truth}", "--out", "trial"],
+        [exe, "trial", "--seed", "301", "--out", "trial",
+         "--scenario_text", "{perception: {mode: ground_truth}, simulation: {fidelity: kinematic}}"],
         cwd=work, capture_output=True, text=True, timeout=600, env=env,
     )
     assert trial.returncode == 0, trial.stderr[-3000:]
-    assert json.loads((work / "trial" / "record.json").read_text())["seed"] == 300
+    assert json.loads((work / "trial" / "record.json").read_text())["seed"] == 301
+    # Example 01 as a user first runs it: the default scenario (dynamic, camera), its record and five figures.
     example = subprocess.run(
-        [py, ROOT / "examples" / "01_one_trial.py", "--out", "ex01"], cwd=work, capture_output=True, text=True,
-        timeout=600, env=env,
+        [py, ROOT / "examples" / "01_one_trial.py", "--seed", "300", "--out", "ex01"], cwd=work, capture_output=True,
+        text=True, timeout=600, env=env,
     )
     assert example.returncode == 0, example.stderr[-3000:]
-    assert (work / "ex01" / "record.json").is_file() and len(list((work / "ex01").glob("fig*.png"))) == 5
+    rec = json.loads((work / "ex01" / "record.json").read_text())
+    assert rec["seed"] == 300 and rec["planner"] == "uct"
+    assert len(list((work / "ex01").glob("fig*.png"))) == 5
+    assert "seed 300" in example.stdout and ("success" in example.stdout or "failed" in example.stdout)
     where = subprocess.run(
         [py, "-c", "import catchthrow; print(catchthrow.__file__)"], cwd=work, capture_output=True, text=True,
         check=True, env=env,
