@@ -3,7 +3,7 @@ higher layer, and no modules import each other in a circle.
 
 The order (README, Layout): flight, files, seeds < config < designs < robot <
 planning < records < perception < systems < sim < runner < reporting <
-hardware < coverage < cli (< __main__, `python -m catchthrow`). Pure layers (flight, files, seeds, planning, records,
+hardware < coverage < learning < cli (< __main__, `python -m catchthrow`). Pure layers (flight, files, seeds, planning, records,
 perception) hold no Drake.
 """
 
@@ -17,7 +17,7 @@ import catchthrow
 PACKAGE_DIR = Path(catchthrow.__file__).parent
 LAYERS = (
     "flight", "files", "seeds", "config", "designs", "robot", "planning", "records", "perception", "systems", "sim",
-    "runner", "reporting", "hardware", "coverage", "cli", "__main__",
+    "runner", "reporting", "hardware", "coverage", "learning", "cli", "__main__",
 )
 # Pure math: may use numpy/scipy, not Drake's systems framework or plant.
 PURE_LAYERS = ("flight", "files", "seeds", "planning", "records", "perception")

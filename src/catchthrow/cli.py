@@ -8,6 +8,7 @@ Commands:
   sweep         one experiment per setting (a grid or a list of scenario overrides), with a report
   sweep-report  the sweep's report again, from its directory
   coverage      the catch planner against the catchability oracle over a launcher grid
+  learn         balls one after another, the throw learning from where they land, and without
   station, controller, hil   the planner as a controller behind the iiwa's and WSG 50's LCM drivers,
                 the simulated hardware, and both as two processes (docs/hardware.md)
 
@@ -153,13 +154,15 @@ def cmd_feasibility(args) -> int:
 
 
 def cmd_throw_coverage(args) -> int:
-    from catchthrow.coverage.commands import throw_coverage_command
+    from catchthrow.coverage.commands import THROW_AXES, grid_flags, throw_coverage_command
 
     scenario = _scenario(args)
     if not 1 <= args.catch_states <= 200:
         raise BadInput(f"--catch_states: {args.catch_states} is out of range (allowed: 1 to 200)")
-    axes = {field: _grid_values(flag, getattr(args, field)) for flag, (field, *_) in THROW_AXES.items()
-            if getattr(args, field) is not None}
+    try:
+        axes = grid_flags(args, THROW_AXES)
+    except ValueError as e:
+        raise BadInput(str(e)) from None
     out = _output_path("--out", args.out, directory=True)
     return throw_coverage_command(scenario, out, catch_states=args.catch_states, workers=args.workers or 1, **axes)
 
@@ -289,42 +292,28 @@ def cmd_sweep_report(args) -> int:
     return 0
 
 
-# The coverage grid's flags: (field, unit, allowed range) — the launcher's own ranges.
-COVERAGE_AXES = {
-    "--muzzle_heights_m": ("muzzle_heights_m", "m", 0.2, 3.0),
-    "--speeds_mps": ("speeds_mps", "m/s", 0.5, 30.0),
-    "--elevations_deg": ("elevations_deg", "deg", -30.0, 80.0),
-    "--azimuths_deg": ("azimuths_deg", "deg", -45.0, 45.0),
-}
-THROW_AXES = {
-    "--distances_m": ("distances_m", "m", 0.3, 6.0),
-    "--bearings_deg": ("bearings_deg", "deg", -180.0, 180.0),
-    "--heights_m": ("heights_m", "m", 0.0, 2.0),
-}
-
-
-def _grid_values(flag: str, text: str) -> tuple[float, ...]:
-    _, unit, lo, hi = {**COVERAGE_AXES, **THROW_AXES}[flag]
-    try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise BadInput(f"{flag}: {text!r} is not a comma-separated list of numbers") from None
-    if not values or any(not lo <= v <= hi for v in values) or len(set(values)) != len(values):
-        raise BadInput(f"{flag}: {text!r} is out of range (allowed: distinct values from {lo:g} to {hi:g} {unit})")
-    return values
-
-
 def cmd_coverage(args) -> int:
-    from catchthrow.coverage.commands import coverage_command
+    from catchthrow.coverage.commands import COVERAGE_AXES, coverage_command, grid_flags
 
     scenario = _scenario(args, throw={"planner": args.planner})
-    given = {field: _grid_values(flag, getattr(args, field)) for flag, (field, *_) in COVERAGE_AXES.items()
-             if getattr(args, field) is not None}
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise BadInput(f"--workers: {args.workers} is out of range (allowed: 1 to 256)")
-    out = _output_path("--out", args.out, directory=True)
     try:
+        given = grid_flags(args, COVERAGE_AXES)
+        out = _output_path("--out", args.out, directory=True)
         return coverage_command(scenario, given, out, workers=args.workers)
+    except ValueError as e:
+        raise BadInput(str(e).splitlines()[0]) from None
+
+
+def cmd_learn(args) -> int:
+    from catchthrow.learning.commands import learn_command, settings_from_flags
+
+    scenario = _scenario(args, throw={"planner": args.planner})
+    try:
+        settings = settings_from_flags(args)
+        out = _output_path("--out", args.out, directory=True)
+        return learn_command(scenario, out, settings=settings, workers=args.workers or min(2, os.cpu_count() or 1))
     except ValueError as e:
         raise BadInput(str(e).splitlines()[0]) from None
 
@@ -463,10 +452,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     from catchthrow.coverage.commands import add_coverage_parsers
 
-    add_coverage_parsers(sub, scenario_flags=_add_scenario_flags, axes=(COVERAGE_AXES, THROW_AXES),
+    add_coverage_parsers(sub, scenario_flags=_add_scenario_flags,
                          run={"coverage": cmd_coverage, "throw-coverage": cmd_throw_coverage})
 
     from catchthrow.hardware.commands import add_hardware_parsers
+    from catchthrow.learning.commands import add_learning_parser
+
+    add_learning_parser(sub, scenario_flags=_add_scenario_flags, seed=_seed, run=cmd_learn)
 
     add_hardware_parsers(sub, scenario_flags=_add_scenario_flags, seed=_seed,
                          run={"station": cmd_station, "controller": cmd_controller, "hil": cmd_hil})

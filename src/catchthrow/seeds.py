@@ -20,7 +20,8 @@ reordering changes every record):
 - `t_c_state_noise`: the noise on the joint state the throw is planned from
   (`throw.state_noise_*`), once per trial;
 - `mocap_noise`: the motion-capture noise, per frame (perception/mocap.py);
-- `throw_oracle`: the throw oracle's perturbed starts (coverage/throw_oracle.py).
+- `throw_oracle`: the throw oracle's perturbed starts (coverage/throw_oracle.py);
+- `landing_sensor`: the landing sensor's noise, once per thrown ball (perception/landing_sensor.py).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import numpy as np
 
 CONSUMERS = (
     "launcher", "grasp_selector", "camera_noise", "tactile_noise", "design_selector", "release_starts", "t_c_state_noise",
-    "mocap_noise", "throw_oracle",
+    "mocap_noise", "throw_oracle", "landing_sensor",
 )
 
 

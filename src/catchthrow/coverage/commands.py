@@ -1,5 +1,6 @@
-"""What `catchthrow feasibility`, `throw-coverage` and the experiment's
-up-front report do once their flags are checked (cli.py)."""
+"""What `catchthrow feasibility`, `coverage`, `throw-coverage` and the
+experiment's up-front report do once their flags are checked (cli.py), and
+the coverage grids' flags."""
 
 from __future__ import annotations
 
@@ -7,6 +8,37 @@ import json
 from pathlib import Path
 
 import numpy as np
+
+# The coverage grid's flags: (field, unit, allowed range) — the launcher's own ranges.
+COVERAGE_AXES = {
+    "--muzzle_heights_m": ("muzzle_heights_m", "m", 0.2, 3.0),
+    "--speeds_mps": ("speeds_mps", "m/s", 0.5, 30.0),
+    "--elevations_deg": ("elevations_deg", "deg", -30.0, 80.0),
+    "--azimuths_deg": ("azimuths_deg", "deg", -45.0, 45.0),
+}
+THROW_AXES = {
+    "--distances_m": ("distances_m", "m", 0.3, 6.0),
+    "--bearings_deg": ("bearings_deg", "deg", -180.0, 180.0),
+    "--heights_m": ("heights_m", "m", 0.0, 2.0),
+}
+
+
+def grid_values(flag: str, text: str) -> tuple[float, ...]:
+    """A grid flag's comma-separated values; ValueError naming the flag and its allowed range."""
+    _, unit, lo, hi = {**COVERAGE_AXES, **THROW_AXES}[flag]
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise ValueError(f"{flag}: {text!r} is not a comma-separated list of numbers") from None
+    if not values or any(not lo <= v <= hi for v in values) or len(set(values)) != len(values):
+        raise ValueError(f"{flag}: {text!r} is out of range (allowed: distinct values from {lo:g} to {hi:g} {unit})")
+    return values
+
+
+def grid_flags(args, axes) -> dict[str, tuple[float, ...]]:
+    """The grid flags given on the command line: field → values."""
+    return {field: grid_values(flag, getattr(args, field)) for flag, (field, *_) in axes.items()
+            if getattr(args, field) is not None}
 
 
 def feasibility_command(scenario, *, starts: int, json_path: str | None, launches: int) -> int:
@@ -97,9 +129,9 @@ def coverage_command(scenario, grid_values: dict, out: Path, *, workers: int | N
     return 0
 
 
-def add_coverage_parsers(sub, *, scenario_flags, axes, run) -> None:
+def add_coverage_parsers(sub, *, scenario_flags, run) -> None:
     """The `coverage` and `throw-coverage` subcommands (`run`: name → the cli's command function)."""
-    coverage_axes, throw_axes = axes
+    coverage_axes, throw_axes = COVERAGE_AXES, THROW_AXES
     p = sub.add_parser("coverage", help="the catch planner against the catchability oracle over a launcher grid")
     scenario_flags(p)
     p.add_argument("--planner", choices=["uct", "uct_library", "uct_online", "sequential"], default=None)

@@ -1,0 +1,1 @@
+"""Throws that learn from where their balls land: `catchthrow learn` (commands.py)."""
