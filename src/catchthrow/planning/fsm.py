@@ -44,7 +44,7 @@ import numpy as np
 from catchthrow.planning.catch import CatchPlan, NoCatch
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.prediction import BallPrediction
-from catchthrow.planning.release_clearance import Clearance, turn_for_clearance
+from catchthrow.planning.release_clearance import RELEASE_LEAD_S, Clearance, turn_for_clearance
 from catchthrow.planning.release_trim import TrimResult, trim_release
 from catchthrow.planning.throw import ThrowPlan, ThrowRejected, throw_velocity_limit_radps
 from catchthrow.planning.throw_planner import ThrowPlanner
@@ -60,15 +60,6 @@ PREPARE_LEAD_S = 0.4
 # shrinks slower than this, while at least this much wider than fully closed.
 STALL_SPEED_MPS = 0.02
 STALL_MARGIN_M = 0.004
-# Dynamic fidelity: fingers commanded open let go of the squeezed ball about
-# 3.5-4 ms later, while the hand already decelerates after the release knot
-# (and, before it, still accelerates: the cubic's q̈(t_r⁻)), so the opening
-# starts this much before t_r. Chosen on calibration seeds 1000-1011 (ground
-# truth, uct_online), disjoint from the trial seeds: median landing error
-# 6.6 / 6.3 / 6.0 / 14.5 mm and release velocity error 0.018 / 0.012 /
-# 0.018 / 0.035 m/s with a 3.0 / 3.5 / 4.0 / 4.5 ms lead (at 4.5 ms the ball
-# leaves one plant step before t_r, while the arm still accelerates).
-RELEASE_LEAD_S = 0.0035
 # Dynamic fidelity: how long after the planned intercept the fingers' stall
 # confirms the grasp, for the grasp selector to judge the throw from the
 # state it will start from (measured: 16-19 ms on seeds 300-304, ground truth).

@@ -31,6 +31,15 @@ from catchthrow.planning.throw import ThrowPlan
 from catchthrow.robot import kinematics, models
 from catchthrow.robot.limits import POSITION_LIMIT_RAD
 
+# Dynamic fidelity: fingers commanded open let go of the squeezed ball about
+# 3.5-4 ms later, while the hand already decelerates after the release knot
+# (and, before it, still accelerates: the cubic's q̈(t_r⁻)), so the opening
+# starts this much before t_r. Chosen on calibration seeds 1000-1011 (ground
+# truth, uct_online), disjoint from the trial seeds: median landing error
+# 6.6 / 6.3 / 6.0 / 14.5 mm and release velocity error 0.018 / 0.012 /
+# 0.018 / 0.035 m/s with a 3.0 / 3.5 / 4.0 / 4.5 ms lead (at 4.5 ms the ball
+# leaves one plant step before t_r, while the arm still accelerates).
+RELEASE_LEAD_S = 0.0035
 # The ball must pass the gripper's shapes with at least this gap (m): the
 # arm tracks its reference to a few millimetres at the hand, and the sensed
 # hold point is known to about a millimetre.
@@ -113,6 +122,47 @@ def ball_clearance_m(
         if gaps[i] < best.gap_m:
             best = Clearance(float(gaps[i]), float(ts[i]), link)
     return best
+
+
+def fingers_open_after_s(release_ramp_s: float) -> float:
+    """From t_r to the fingers fully open: they start opening RELEASE_LEAD_S before t_r, for Δt_g."""
+    return release_ramp_s - RELEASE_LEAD_S
+
+
+def throw_clears(
+    q_c, qd_c, q_r, qd_r, release_offset_s: float, tail_s: float, base_m, ball_radius_m: float, open_width_m: float,
+    open_after_s: float, velocity_limit_radps,
+) -> bool:
+    """Whether the ball of the cubic throw from the catch state (q_c, q̇_c)
+    through the release (q_r, q̇_r) at `release_offset_s`, then to rest
+    q̇_r tail_s / 2 further, clears the hand after release, as planned or
+    with the FSM's turn of the wrist (`turn_for_clearance`, from the catch):
+    how a release state built for landing alone is judged before a planner
+    is offered it."""
+    q_c, qd_c, q_r, qd_r = (np.asarray(v, float) for v in (q_c, qd_c, q_r, qd_r))
+    t_r = release_offset_s
+    traj = CubicHermiteTrajectory([0.0, t_r, t_r + tail_s], [q_c, q_r, q_r + qd_r * tail_s / 2], [qd_c, qd_r, np.zeros(7)])
+    throw = ThrowPlan(trajectory=traj, t_start_s=0.0, t_release_s=t_r, q_r_rad=q_r, qd_r_radps=qd_r,
+                      qd_start_radps=qd_c, phases=[])
+    cleared, _, _ = turn_for_clearance(throw, 0.0, base_m, ball_radius_m, open_width_m, open_after_s,
+                                       velocity_limit_radps)
+    return cleared is not None
+
+
+def entry_clears_for(scenario, tail_s: float):
+    """`throw_clears` of a library entry (planning.release_library.LibraryEntry)
+    with the scenario's ball, gripper and throw speed limit."""
+    from catchthrow.planning.throw import throw_velocity_limit_radps
+
+    base, g = scenario.base_position_m(), scenario.gripper
+    open_after_s = fingers_open_after_s(g.release_ramp_s)
+    limit = throw_velocity_limit_radps(scenario)
+
+    def clears(entry) -> bool:
+        return throw_clears(entry.q_c_rad, entry.qd_c_radps, entry.q_r_rad, entry.qd_r_radps, entry.release_offset_s,
+                            tail_s, base, scenario.ball.radius_m, g.open_width_m, open_after_s, limit)
+
+    return clears
 
 
 def _turn(throw: ThrowPlan, t_from_s: float, turn_rad: float, qd_r7_radps: float):

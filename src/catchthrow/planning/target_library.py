@@ -15,13 +15,16 @@ plane, out to the first distance no catch state reaches) and CATCH_STATES
 catch states of the `default` design's library, the entry
 `best_release_for` finds: the shortest release time whose min-max
 throw stays within THROW_SPEED_FRACTION, landing on that grid target
-exactly. At run time the entries of the grid targets nearest to the given
+exactly, kept only when the released ball clears the hand, as planned or
+with the FSM's turn of the wrist (planning.release_clearance: a throw
+solved for landing alone is mostly blocked there). At run time the entries of the grid targets nearest to the given
 one are re-aimed at it (retarget.py: turned to its bearing, their release
 velocity moved the least rated-speed-weighted amount to its distance and
 height), a millisecond's work before the first catch.
 
-The library is valid for one robot setup: the base height, the throw's tail
-and the ball's radius, and this code (`setup_key`). A scenario with another
+The library is valid for one robot setup: the base height, the throw's tail,
+the ball's radius, the gripper's opening and release ramp, and this code
+(`setup_key`). A scenario with another
 setup has none, and its run-time targets are re-aimed from its own design
 only.
 """
@@ -103,6 +106,9 @@ def _setup(scenario) -> dict:
         "base_height_m": float(scenario.robot.base_height_m),
         "tail_s": round(float(scenario.throw.final_offset_s - scenario.throw.release_offset_s), 9),
         "ball_radius_m": float(scenario.ball.radius_m),
+        # What decides whether the released ball clears the hand (the entries are kept only if it does).
+        "open_width_m": float(scenario.gripper.open_width_m),
+        "release_ramp_s": float(scenario.gripper.release_ramp_s),
     }
 
 
@@ -140,6 +146,7 @@ def build_target_library(scenario=None, *, progress=print) -> TargetLibrary:
     """Every grid cell's entries for the source design's catch states, in the
     setup of `scenario` (default: the source scenario's). Minutes."""
     from catchthrow.planning.design import load_design, one_blas_thread
+    from catchthrow.planning.release_clearance import entry_clears_for
     from catchthrow.planning.release_design import release_x
     from catchthrow.planning.release_library import best_release_for
     from catchthrow.planning.retarget import retarget_release
@@ -153,6 +160,9 @@ def build_target_library(scenario=None, *, progress=print) -> TargetLibrary:
     picked = [entries[round(k * (len(entries) - 1) / (CATCH_STATES - 1))] for k in range(CATCH_STATES)]
     base = np.array([0.0, 0.0, setup["base_height_m"]])
     design_aim = source.design_landing_aim_m()
+    # Under contact a release whose hand meets its ball after release, with no turn of the wrist
+    # that clears it, ends `release_blocked` (planning.release_clearance): such an entry is not kept.
+    clears = entry_clears_for(scenario, setup["tail_s"])
 
     def compute():
         cells = []
@@ -160,7 +170,7 @@ def build_target_library(scenario=None, *, progress=print) -> TargetLibrary:
             previous: dict[int, LibraryEntry] = {}
             for distance in TARGET_DISTANCES_M:
                 aim = np.array([distance, 0.0, height + setup["ball_radius_m"]])
-                found = []
+                found, solved = [], 0
                 for k, e in enumerate(picked):
                     start = previous.get(k)
                     if start is not None:
@@ -174,11 +184,14 @@ def build_target_library(scenario=None, *, progress=print) -> TargetLibrary:
                         tail_s=setup["tail_s"], speed_fraction_max=THROW_SPEED_FRACTION,
                     )
                     if entry is not None:
-                        found.append(entry)
-                        previous[k] = entry
+                        solved += 1
+                        previous[k] = entry  # the next distance starts from it, offered or not
+                        if clears(entry):
+                            found.append(entry)
                 cells.append(TargetCell(distance, height, found))
-                progress(f"target {distance:.1f} m, plane {height:.1f} m: {len(found)} of {len(picked)} catch states")
-                if not found:
+                progress(f"target {distance:.1f} m, plane {height:.1f} m: {len(found)} of {len(picked)} catch states "
+                         f"({solved - len(found)} more land there, their hand meeting the ball)")
+                if not solved:
                     break  # beyond the throw's reach on this plane: the farther targets are too
         return TargetLibrary(setup["base_height_m"], setup["tail_s"], setup["ball_radius_m"], cells)
 

@@ -24,6 +24,7 @@ import numpy as np
 from catchthrow.config.schema import LEVEL3_PLANNERS
 from catchthrow.planning import online_release
 from catchthrow.planning.hermite import TRAJECTORY_ORDERS, CubicHermiteTrajectory
+from catchthrow.planning.release_clearance import entry_clears_for
 from catchthrow.planning.release_design import ReleaseProblem, release_of, release_x
 from catchthrow.planning.release_library import ACCELERATION_SCALE, LibraryEntry, ReleaseLibrary
 from catchthrow.planning.run_time_target import design_for_scenario
@@ -78,6 +79,9 @@ class ScenarioThrowPlanner(ThrowPlanner):
         # A run-time target's Level 3 library, to which `prepare` adds one entry per catch.
         self._run_time_library = self.design.library if scenario.target.throw_to_m else None
         self._prepares = prepares and self._run_time_library is not None and scenario.throw.planner in LEVEL3_PLANNERS
+        # Under contact, a prepared release whose hand would meet its ball is not offered (the next release time is tried).
+        dynamic = scenario.simulation.fidelity == "dynamic"
+        self._clears = entry_clears_for(scenario, self._run_time_library.tail_s) if self._prepares and dynamic else None
 
     def plan(self, t_c_s, q_c, qd_c, qdd_c) -> ThrowPlan | ThrowRejected:
         return plan_throw(self.scenario, self.design, t_c_s, q_c, qd_c, qdd_c)
@@ -113,7 +117,9 @@ class ScenarioThrowPlanner(ThrowPlanner):
                 q_r, qd_r = release_of(x)
                 entry = LibraryEntry(state[0].tolist(), state[1].tolist(), q_r.tolist(), qd_r.tolist(), offset,
                                      float(x[14]))
-                break
+                if self._clears is None or self._clears(entry):
+                    break
+                entry = None  # its hand would meet its ball: the next release time
         entries = library.entries + ([entry] if entry is not None else [])
         self.design = dc.replace(self.design, library=ReleaseLibrary(entries, library.tail_s))
 
