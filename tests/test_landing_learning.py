@@ -122,6 +122,18 @@ def test_learn_refuses_a_bad_flag_in_one_line_and_writes_nothing(tmp_path):
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["catchthrow learn: --balls: 0 is out of range (allowed: 1 to 10000)"]
     assert not out.exists()
+    # A run already there: refused before any trial, the records left as they were.
+    (out / "corrected").mkdir(parents=True)
+    (out / "corrected" / "trials.jsonl").write_text('{"seed": 300}\n')
+    again = subprocess.run([sys.executable, "-m", "catchthrow", "learn", "--balls", "2", "--out", str(out)],
+                           capture_output=True, text=True, timeout=120)
+    assert again.returncode == 2
+    assert again.stderr.strip().splitlines() == [
+        f"catchthrow learn: --out: {out / 'corrected'} holds a learning run already "
+        "(a run starts from its first ball: another --out)"
+    ]
+    assert (out / "corrected" / "trials.jsonl").read_text() == '{"seed": 300}\n'
+    assert sorted(p.name for p in out.iterdir()) == ["corrected"]
 
 
 @pytest.mark.slow
