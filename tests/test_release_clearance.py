@@ -87,3 +87,45 @@ def test_a_clear_release_is_kept_as_it_is_and_a_hopeless_one_is_refused():
     slow[6] = 0.05
     refused, _, _ = turn_for_clearance(blocked, 0.03, BASE_M, BALL_RADIUS_M, OPEN_WIDTH_M, OPEN_AFTER_S, slow)
     assert refused is None
+
+
+def test_the_fsm_throws_the_planners_fallback_when_no_turn_clears_and_refuses_without_one():
+    """The FSM's check once after t_c (planning/fsm.py): a blocked throw no
+    wrist turn clears (joint 7 held to a crawl) is replaced by the throw
+    planner's fallback when that one clears, and refused `release_blocked`
+    when the planner has none."""
+    import dataclasses as dc
+
+    from catchthrow.config import load_scenario
+    from catchthrow.planning import fsm as fsm_steps
+    from catchthrow.planning.failure import FailureReason
+    from catchthrow.planning.throw_planner import ThrowPlanner
+
+    slow = VELOCITY_LIMIT_RADPS.copy()
+    slow[6] = 0.05
+    settings = dc.replace(fsm_steps.FsmSettings.of_scenario(load_scenario(), Q_R), base_m=BASE_M,
+                          ball_radius_m=BALL_RADIUS_M, open_width_m=OPEN_WIDTH_M, throw_velocity_limit_radps=slow)
+    blocked, clear = _throw([1.0, 0.0, 0.0]), _throw([0.0, 1.0, 0.0])
+    state = fsm_steps.FsmState(mode=fsm_steps.Mode.GRASP_SUCCESS, t_c_s=T_C_S, q_c=Q_R, qd_c=np.zeros(7), throw=blocked)
+
+    class Planner(ThrowPlanner):
+        def __init__(self, other):
+            self.other, self.asked = other, []
+
+        def plan(self, t_c_s, q_c, qd_c, qdd_c):
+            raise AssertionError("not asked here")
+
+        def fallback(self, t_s, q, qd, qdd):
+            self.asked.append((t_s, q.copy(), qd.copy()))
+            return self.other
+
+    with_one = Planner(clear)
+    after = fsm_steps._clear_release(state, 0.03, settings, with_one)
+    assert after.mode == fsm_steps.Mode.GRASP_SUCCESS and after.throw is clear and after.release_clearance.clear
+    (t_s, q, qd), = with_one.asked  # asked once, from the reference's own state then (C¹)
+    assert t_s == 0.03
+    np.testing.assert_allclose(q, blocked.trajectory.state(0.03)[0])
+    np.testing.assert_allclose(qd, blocked.trajectory.state(0.03)[1])
+    for planner in (Planner(None), Planner(blocked)):
+        refused = fsm_steps._clear_release(state, 0.03, settings, planner)
+        assert refused.mode == fsm_steps.Mode.FAILED and refused.failure == FailureReason.RELEASE_BLOCKED

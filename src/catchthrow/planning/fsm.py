@@ -225,7 +225,7 @@ def step(fsm: FsmState, t: float, observed: Observations, settings: FsmSettings,
     if fsm.mode == Mode.PRE_GRASP:
         return _pre_grasp(fsm, t, observed, settings, throw_planner)
     if settings.dynamic and fsm.mode in (Mode.GRASP_SUCCESS, Mode.THROW) and fsm.release_clearance is None:
-        fsm = _clear_release(fsm, t, settings)
+        fsm = _clear_release(fsm, t, settings, throw_planner)
         if fsm.mode == Mode.FAILED:
             return fsm
     if settings.trims and fsm.mode in (Mode.GRASP_SUCCESS, Mode.THROW):
@@ -363,11 +363,20 @@ def _cleared(throw: ThrowPlan, t: float, settings: FsmSettings):
     )
 
 
-def _clear_release(fsm: FsmState, t: float, settings: FsmSettings) -> FsmState:
+def _clear_release(fsm: FsmState, t: float, settings: FsmSettings, throw_planner: ThrowPlanner) -> FsmState:
     """Dynamic fidelity, once after t_c: will the ball leave the hand without
     meeting it? If not, turn the wrist so that it does (planning.release_clearance);
-    if no turn does, refuse the throw before release (`release_blocked`)."""
+    if no turn does, the throw planner's fallback from the reference's state
+    now (C¹: the same position and velocity), cleared the same way; if there
+    is none, refuse the throw before release (`release_blocked`)."""
     cleared, clearance, turn_rad = _cleared(fsm.throw, t, settings)
+    if cleared is None:
+        q, qd = fsm.throw.trajectory.state(t)
+        other = throw_planner.fallback(t, q, qd, fsm.throw.trajectory.acceleration(t))
+        if isinstance(other, ThrowPlan):
+            cleared, again, turn_rad = _cleared(other, t, settings)
+            if cleared is not None:
+                return replace(fsm, throw=cleared, release_clearance=again, release_turn_rad=turn_rad)
     if cleared is None:
         return replace(fsm, release_clearance=clearance).fail(
             t, FailureReason.RELEASE_BLOCKED,

@@ -66,6 +66,12 @@ class ThrowPlanner(abc.ABC):
         the transition. Nothing by default."""
         return None
 
+    def fallback(self, t_s: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> ThrowPlan | ThrowRejected | None:
+        """Another throw from the reference's state at t_s (just after t_c),
+        when the one `plan` gave would meet its own ball after release and no
+        turn of the wrist clears it (the FSM asks, once); None: there is none."""
+        return None
+
 
 class ScenarioThrowPlanner(ThrowPlanner):
     """The scenario's `throw.planner` with its offline `design`, re-aimed
@@ -88,6 +94,13 @@ class ScenarioThrowPlanner(ThrowPlanner):
 
     def speed_ratio(self):
         return throw_speed_ratio_fn(self.scenario, self.design)
+
+    def fallback(self, t_s, q, qd, qdd):
+        """`uct_online`'s refined release blocked: the library's own entry for the state (`uct_library`'s throw)."""
+        if self.scenario.throw.planner != "uct_online":
+            return None
+        library_only = dc.replace(self.scenario, throw=dc.replace(self.scenario.throw, planner="uct_library"))
+        return plan_throw(library_only, self.design, t_s, q, qd, qdd)
 
     def prepare(self, q_i, qd_i) -> None:
         """For a target given at run time, whose library was not built for
