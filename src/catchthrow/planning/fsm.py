@@ -44,7 +44,7 @@ import numpy as np
 from catchthrow.planning.catch import CatchPlan, NoCatch
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.prediction import BallPrediction
-from catchthrow.planning.release_clearance import RELEASE_LEAD_S, Clearance, turn_for_clearance
+from catchthrow.planning.release_clearance import RELEASE_LEAD_S, Clearance, fingers_open_after_s, turn_for_clearance
 from catchthrow.planning.release_trim import TrimResult, trim_release
 from catchthrow.planning.throw import ThrowPlan, ThrowRejected, throw_velocity_limit_radps
 from catchthrow.planning.throw_planner import ThrowPlanner
@@ -359,7 +359,7 @@ def _cleared(throw: ThrowPlan, t: float, settings: FsmSettings):
     Δt_g after they start opening (RELEASE_LEAD_S before t_r)."""
     return turn_for_clearance(
         throw, t, settings.base_m, settings.ball_radius_m, settings.open_width_m,
-        settings.release_ramp_s - RELEASE_LEAD_S, settings.throw_velocity_limit_radps,
+        fingers_open_after_s(settings.release_ramp_s), settings.throw_velocity_limit_radps,
     )
 
 

@@ -27,6 +27,7 @@ import numpy as np
 
 from catchthrow.flight.gravity import GRAVITY_MPS2
 from catchthrow.planning.hermite import CubicHermiteTrajectory, QuinticHermiteTrajectory, add_trajectories
+from catchthrow.planning.release import throw_trajectory
 from catchthrow.planning.throw import ThrowPlan
 from catchthrow.robot import kinematics, models
 from catchthrow.robot.limits import POSITION_LIMIT_RAD
@@ -141,7 +142,7 @@ def throw_clears(
     is offered it."""
     q_c, qd_c, q_r, qd_r = (np.asarray(v, float) for v in (q_c, qd_c, q_r, qd_r))
     t_r = release_offset_s
-    traj = CubicHermiteTrajectory([0.0, t_r, t_r + tail_s], [q_c, q_r, q_r + qd_r * tail_s / 2], [qd_c, qd_r, np.zeros(7)])
+    traj = throw_trajectory(CubicHermiteTrajectory, 0.0, q_c, qd_c, q_r, qd_r, t_r, t_r + tail_s)
     throw = ThrowPlan(trajectory=traj, t_start_s=0.0, t_release_s=t_r, q_r_rad=q_r, qd_r_radps=qd_r,
                       qd_start_radps=qd_c, phases=[])
     cleared, _, _ = turn_for_clearance(throw, 0.0, base_m, ball_radius_m, open_width_m, open_after_s,
