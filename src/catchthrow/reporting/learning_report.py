@@ -15,9 +15,13 @@ FIRST_BALLS = 10  # the issue's balls 1–10 ...
 LAST_BALLS = 20  # ... against balls 31–50 (the last 20)
 
 
-def ball_errors_m(run_dir) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _by_ball(run_dir) -> list:
+    return sorted(RunDir(run_dir).trial_records(), key=lambda r: r.extras["learning"]["ball"])
+
+
+def ball_errors_m(run_dir, records=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(ball index, landing error (NaN: no landing), on target) of a learning run, by ball."""
-    records = sorted(RunDir(run_dir).trial_records(), key=lambda r: r.extras["learning"]["ball"])
+    records = _by_ball(run_dir) if records is None else records
     ball = np.array([r.extras["learning"]["ball"] for r in records])
     error = np.array([np.nan if r.landing_error_m is None else r.landing_error_m for r in records])
     success = np.array([bool(r.success) for r in records])
@@ -26,10 +30,10 @@ def ball_errors_m(run_dir) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def summary(run_dir) -> dict:
     """Median landing error of the first and of the last balls (thrown ones), success rate, the estimate learned."""
-    ball, error, success = ball_errors_m(run_dir)
+    records = _by_ball(run_dir)
+    ball, error, success = ball_errors_m(run_dir, records)
     first, last = error[:FIRST_BALLS], error[-LAST_BALLS:] if len(error) >= FIRST_BALLS + LAST_BALLS else error[:0]
-    records = RunDir(run_dir).trial_records()
-    final = max(records, key=lambda r: r.extras["learning"]["ball"]).extras["learning"]
+    final = records[-1].extras["learning"]
     return {
         "balls": len(ball),
         "success": float(np.mean(success)) if len(success) else float("nan"),
