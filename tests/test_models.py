@@ -305,6 +305,25 @@ def test_jacobian_matches_drake(station: Station, configs: np.ndarray) -> None:
     assert worst < TOL
 
 
+def test_batched_point_states_are_the_ball_points_motion_row_by_row(station: Station, configs: np.ndarray) -> None:
+    """The monitor's trace takes p_GB's position and velocity for a whole trial at once
+    (`kinematics.point_states`): the same as point by point, and as Drake's J_v q̇."""
+    plant, ctx = station.plant, station.plant_context
+    rng = np.random.default_rng(7)
+    q, qd = configs[:100], rng.normal(0.0, 1.5, (100, kinematics.NUM_JOINTS))
+    p, v = kinematics.point_states(q, qd)
+    assert p.shape == v.shape == (100, 3)
+    np.testing.assert_allclose(p, [kinematics.point_position(x) for x in q], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(v, [kinematics.point_velocity(a, b) for a, b in zip(q, qd, strict=True)], rtol=0,
+                               atol=1e-14)
+    for q_i, qd_i, v_i in zip(q[:20], qd[:20], v[:20], strict=True):
+        station.set_q(q_i)
+        J = plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kV, station.FG, kinematics.P_GB_M, station.F0, station.F0
+        )[:, station.iiwa_v_indices]
+        np.testing.assert_allclose(v_i, J @ qd_i, rtol=0, atol=TOL)
+
+
 def test_jacobian_matches_finite_difference(configs: np.ndarray) -> None:
     h = 1e-6
     worst = 0.0

@@ -43,7 +43,7 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
-from pydrake.systems.primitives import Demultiplexer, Gain
+from pydrake.systems.primitives import Demultiplexer, Gain, LogVectorOutput
 
 from catchthrow.config import Scenario
 from catchthrow.config.launcher import draw_launch
@@ -96,6 +96,7 @@ class StationHandles:
     diagram: object
     station: object
     torque_command: object
+    torque_log: object = None  # the command at every step's end (the monitor's torque audit)
     planner: object = None
     predictor: object = None
 
@@ -179,6 +180,7 @@ class HardwareStation:
         # limit is not visible here, as on the real robot).
         audit = builder.AddNamedSystem("torque_audit", Gain(1.0 + 1e-9, 7))
         builder.Connect(self.driver.GetOutputPort("torque_commanded"), audit.get_input_port())
+        torque_log = LogVectorOutput(audit.get_output_port(), builder)
 
         g = s.gripper
         wsg_command = builder.AddNamedSystem(
@@ -207,7 +209,9 @@ class HardwareStation:
         builder.Connect(plant.get_state_output_port(station.ball), self.mocap.GetInputPort("ball_state"))
         diagram = builder.Build()
         diagram.set_name("hardware_station")
-        self.handles = StationHandles(diagram=diagram, station=station, torque_command=audit.get_output_port())
+        self.handles = StationHandles(
+            diagram=diagram, station=station, torque_command=audit.get_output_port(), torque_log=torque_log
+        )
         self.station = station
         self.simulator = Simulator(diagram)
         ResetIntegratorFromFlags(self.simulator, "runge_kutta2", s.simulation.time_step_s)

@@ -24,7 +24,7 @@ import numpy as np
 from pydrake.geometry import SceneGraph
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import Demultiplexer, DiscreteTimeDelay, Saturation
+from pydrake.systems.primitives import Demultiplexer, DiscreteTimeDelay, LogVectorOutput, Saturation, VectorLogSink
 
 from catchthrow.config import Scenario
 from catchthrow.flight.aerodynamics import BallAerodynamics
@@ -60,6 +60,8 @@ class CatchThrowDiagram:
     camera: Camera | None = None
     # The arm's torque command before the torque limit (dynamic: the payload switch's output).
     torque_command: OutputPort | None = None
+    # Dynamic: that command at every step's end (the monitor's torque audit reads it).
+    torque_log: VectorLogSink | None = None
     # The systems that draw from the trial's seed (each has a `trial_seed` parameter).
     seeded: tuple = ()
 
@@ -268,6 +270,10 @@ def build_diagram(
         builder.Connect(holding.get_output_port_control(), switch.GetInputPort("holding"))
         builder.Connect(planner.GetOutputPort("fsm"), switch.GetInputPort("fsm"))
         torque_command = switch.GetOutputPort("torque")
+    torque_log = None
+    if scenario.simulation.fidelity == "dynamic":
+        torque_log = LogVectorOutput(torque_command, builder)  # per step, in C++
+        torque_log.set_name("torque_command_log")
     torque_limit = builder.AddNamedSystem("torque_limit", Saturation(-TORQUE_LIMIT_NM, TORQUE_LIMIT_NM))
     builder.Connect(torque_command, torque_limit.get_input_port())
     builder.Connect(torque_limit.get_output_port(), plant.get_actuation_input_port(station.iiwa))
@@ -284,5 +290,5 @@ def build_diagram(
     diagram = builder.Build()
     diagram.set_name("catch_to_throw")
     return CatchThrowDiagram(
-        diagram, station, predictor, selector, planner, controller, camera, torque_command, tuple(seeded)
+        diagram, station, predictor, selector, planner, controller, camera, torque_command, torque_log, tuple(seeded)
     )

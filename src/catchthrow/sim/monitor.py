@@ -117,10 +117,11 @@ class MonitorOutcome:
 
 
 class SimulationMonitor:
-    """`handles`: the diagram's (`diagram`, `station`, `torque_command`,
-    `planner`). `fsm_of(root_context)`: where the planner's FSM comes from
-    (default: the diagram's planner; the hardware station's is the
-    controller's, received over LCM). `t0_s`: the launch time in the
+    """`handles`: the diagram's (`diagram`, `station`, `torque_log`: a
+    per-step log of the arm's torque command before its limit, `planner`).
+    `fsm_of(root_context)`: where the planner's FSM comes from (default:
+    the diagram's planner; the hardware station's is the controller's,
+    received over LCM). `t0_s`: the launch time in the
     simulator's clock (the trace and the events are in the trial's time,
     from the launch)."""
 
@@ -131,7 +132,12 @@ class SimulationMonitor:
         self._t0_s = float(t0_s)
         self._s = scenario
         self._plant = handles.station.plant
-        self._trace = {k: [] for k in TRACE_FIELDS}
+        # The trace: the plant's whole state [q; v] at each step, one read a step; its
+        # columns (and the ball point's motion, batched) are taken out in `trace()`.
+        self._t_s: list[float] = []
+        self._x: list[np.ndarray] = []
+        self._columns = _StateColumns(handles.station)
+        self._base_m = scenario.base_position_m()
         g = scenario.gripper
         self._close_time_s = max((g.open_width_m - g.closed_width_m) / 2 / g.finger_speed_mps, 1e-3)
         self._grip_capacity_n = kinematic_ball.grip_capacity_n(g.friction_coefficient, g.grip_force_n)
@@ -162,8 +168,9 @@ class SimulationMonitor:
         self._surface_of_body[int(station.gripper_body.index())] = "palm"
         self._surface_of_body[int(plant.world_body().index())] = "floor"
         self._surfaces: set[str] = set()
-        self._contact_relative_speed_mps: float | None = None
-        self._previous_relative_speed_mps: float | None = None
+        # The plant's state the step before the ball first touched the hand (its relative speed, in outcome()).
+        self._x_before_touch: np.ndarray | None = None
+        self._x_previous: np.ndarray | None = None
         self._p_G_hold_m: np.ndarray | None = None
         self._p_G_last_m: np.ndarray | None = None
         self._touched = False
@@ -172,14 +179,31 @@ class SimulationMonitor:
         self._drop_t_s: float | None = None
         self._disturbed_t_s: float | None = None
         self._tracking_error_rad: float | None = None
-        self._torque_peak_ratio = np.zeros(7)
-        self._saturation_s = 0.0
-        self._saturation_throw_s = 0.0
+        # The torque audit: each call's (simulator time, step, in the throw); the torques themselves are
+        # the diagram's log of the command (`torque_log`, a C++ sink read once, in outcome()).
+        self._audit_calls: list[tuple[float, float, bool]] = []
+        if self._dynamic:
+            handles.torque_log.FindMutableLog(simulator.get_mutable_context()).Clear()
         self._t_prev_s: float | None = None
         self._t_launch_call_s: float | None = None  # the first call's time: before any step
 
     def trace(self) -> dict:
-        return {k: np.asarray(v) for k, v in self._trace.items()}
+        t, x = np.asarray(self._t_s), np.asarray(self._x)
+        if not len(t):
+            return {k: np.asarray([]) for k in TRACE_FIELDS}
+        c = self._columns
+        q, qd = x[:, c.iiwa_q], x[:, c.iiwa_v]
+        ee_p, ee_v = kinematics.point_states(q, qd)
+        return {
+            "t_s": t,
+            "q_rad": q,
+            "qd_radps": qd,
+            "ee_p_m": ee_p + self._base_m,
+            "ee_v_mps": ee_v,
+            "ball_p_m": x[:, c.ball_p],
+            "ball_v_mps": x[:, c.ball_v],
+            "wsg_width_m": x[:, c.wsg_q[0]] + x[:, c.wsg_q[1]],
+        }
 
     def outcome(self) -> MonitorOutcome:
         return MonitorOutcome(
@@ -201,15 +225,27 @@ class SimulationMonitor:
             drop_t_s=self._drop_t_s,
             disturbed_t_s=self._disturbed_t_s,
             tracking_error_at_release_rad=self._tracking_error_rad,
-            peak_torque_demand_ratio=self._torque_peak_ratio.copy(),
-            torque_saturation_s=float(self._saturation_s),
-            torque_saturation_in_throw_s=float(self._saturation_throw_s),
+            **self._torque_audit(),
             restitution_by_surface={
                 surface: (None if bc is None else bc.by_surface.get(surface)) for surface in sorted(self._surfaces)
             },
             hold_point_at_release_m=self._p_G_last_m,
-            contact_relative_speed_mps=self._contact_relative_speed_mps,
+            contact_relative_speed_mps=self._relative_speed_mps(self._x_before_touch),
         )
+
+    def _relative_speed_mps(self, x) -> float | None:
+        """‖v_ball − v_hand‖ in the plant state `x`, v_hand the gripper body's velocity at the ball's centre
+        (None without a state)."""
+        if x is None:
+            return None
+        plant, station = self._plant, self._h.station
+        ctx = self._columns.scratch_context(plant)
+        plant.SetPositionsAndVelocities(ctx, x)
+        X_WG, V_WG = self._gripper(ctx)
+        ball_p = plant.EvalBodyPoseInWorld(ctx, station.ball_body).translation()
+        ball_v = plant.EvalBodySpatialVelocityInWorld(ctx, station.ball_body).translational()
+        v_hand = V_WG.translational() + np.cross(V_WG.rotational(), ball_p - X_WG.translation())
+        return float(np.linalg.norm(ball_v - v_hand))
 
     def __call__(self, root_context):
         t = root_context.get_time() - self._t0_s
@@ -259,18 +295,21 @@ class SimulationMonitor:
         """Measure what the plant did this step; end the trial at landing, a
         drop or the FSM's failure. No state of the plant is written."""
         h = self._h
-        relative_speed_before_mps = self._previous_relative_speed_mps  # the last step's (this one's comes next)
+        x_before = self._x_previous  # the last step's state (this one's comes next)
         self._record(ctx, t)
         force_n = self._ball_contacts(ctx, t)
         in_contact = force_n > 0.0
         if in_contact and not self._touched:
-            self._contact_relative_speed_mps = relative_speed_before_mps
+            self._x_before_touch = x_before
+        elif not self._touched:
+            self._x_previous = self._x[-1]
         self._touched |= in_contact
         self._peak_contact_force_n = max(self._peak_contact_force_n, force_n)
         dt = 0.0 if self._t_prev_s is None else t - self._t_prev_s
         self._t_prev_s = t
-        self._audit_torque(root_context, t, dt, fsm)
         throw = fsm.throw
+        in_throw = throw is not None and fsm.t_c_s is not None and fsm.t_c_s <= t <= throw.t_release_s
+        self._audit_calls.append((root_context.get_time(), dt, in_throw))
         if throw is not None and fsm.t_c_s is not None and t >= fsm.t_c_s and self._release is None:
             X_WG, _ = self._gripper(ctx)
             p_G = X_WG.inverse().multiply(self._plant.EvalBodyPoseInWorld(ctx, h.station.ball_body).translation())
@@ -320,17 +359,32 @@ class SimulationMonitor:
                 peak = max(peak, float(np.linalg.norm(info.contact_force())))
         return peak
 
-    def _audit_torque(self, root_context, t, dt, fsm: FsmState):
-        """The inverse dynamics controller's demand before the torque limit: its peak per joint and how long
-        some joint asked for more than its rated torque (the Saturation block then cut it to the limit)."""
-        port = self._h.torque_command
-        tau = port.Eval(port.get_system().GetMyContextFromRoot(root_context))
-        ratio = np.abs(tau) / TORQUE_LIMIT_NM
-        self._torque_peak_ratio = np.maximum(self._torque_peak_ratio, ratio)
-        if np.any(ratio > 1.0):
-            self._saturation_s += dt
-            if fsm.throw is not None and fsm.t_c_s is not None and fsm.t_c_s <= t <= fsm.throw.t_release_s:
-                self._saturation_throw_s += dt
+    def _torque_audit(self) -> dict:
+        """The inverse dynamics controller's demand before the torque limit, at each step the monitor saw:
+        its peak per joint and how long some joint asked for more than its rated torque (the Saturation
+        block then cut it to the limit), in all and between t_c and t_r. The demand is the diagram's log
+        of it (the value the monitor's context holds at each call, evaluated in C++ at the step's end)."""
+        peak, saturated_s, saturated_in_throw_s = np.zeros(7), 0.0, 0.0
+        if self._audit_calls:
+            log = self._h.torque_log.FindLog(self._sim.get_context())
+            times, tau = log.sample_times(), log.data()
+            t_calls = np.array([call[0] for call in self._audit_calls])
+            # The latest sample at each call's time: the state the call saw.
+            i = np.searchsorted(times, t_calls, side="right") - 1
+            if np.any(i < 0) or np.any(np.abs(times[i] - t_calls) > 1e-12):
+                raise RuntimeError("the torque log has no sample at a monitored step")
+            ratio = np.abs(tau[:, i]).T / TORQUE_LIMIT_NM
+            peak = np.max(ratio, axis=0)
+            for (_, dt, in_throw), over in zip(self._audit_calls, np.any(ratio > 1.0, axis=1), strict=True):
+                if over:  # summed in step order, as the steps come
+                    saturated_s += dt
+                    if in_throw:
+                        saturated_in_throw_s += dt
+        return {
+            "peak_torque_demand_ratio": peak,
+            "torque_saturation_s": float(saturated_s),
+            "torque_saturation_in_throw_s": float(saturated_in_throw_s),
+        }
 
     # --- kinematic ball handling ------------------------------------------
     def _gripper(self, ctx):
@@ -346,9 +400,10 @@ class SimulationMonitor:
         planner decided on (this call is one step later). If not, the planner
         was misled by its estimate and nothing is attached (`missed_grasp`)."""
         self._grasp_checked = True
-        tr = self._trace
-        i = int(np.argmin(np.abs(np.asarray(tr["t_s"]) - t_c_s)))
-        distance = kinematic_ball.grasp_distance_m(tr["ball_p_m"][i], tr["ee_p_m"][i])
+        i = int(np.argmin(np.abs(np.asarray(self._t_s) - t_c_s)))
+        x, c = self._x[i], self._columns
+        ee_p, _ = kinematics.point_states(x[c.iiwa_q], x[c.iiwa_v])
+        distance = kinematic_ball.grasp_distance_m(x[c.ball_p], ee_p[0] + self._base_m)
         eps = self._s.catch.epsilon_c_m
         if kinematic_ball.grasp_misses(distance, eps):
             self._missed_grasp = MissedGraspEvent(t_c_s=float(t_c_s), distance_m=distance, epsilon_c_m=eps)
@@ -392,43 +447,49 @@ class SimulationMonitor:
         )
 
     def _check_landing(self):
-        bp, bv, ts = self._trace["ball_p_m"], self._trace["ball_v_mps"], self._trace["t_s"]
-        if len(bp) < 2:
+        ts, xs, c = self._t_s, self._x, self._columns
+        if len(ts) < 2:
             return
-        hit = kinematic_ball.landing_in_step(bp[-2], bv[-2], ts[-2], bp[-1], bv[-1], ts[-1], self._landing_z_m)
+        x0, x1 = xs[-2], xs[-1]
+        hit = kinematic_ball.landing_in_step(
+            x0[c.ball_p], x0[c.ball_v], ts[-2], x1[c.ball_p], x1[c.ball_v], ts[-1], self._landing_z_m
+        )
         if hit is not None:
             self._landing = LandingEvent(point_m=hit[0], t_s=float(hit[1]))
 
     # --- trace --------------------------------------------------------------
     def _record(self, ctx, t):
-        plant, st = self._plant, self._h.station
-        q = plant.GetPositions(ctx, st.iiwa)
-        qd = plant.GetVelocities(ctx, st.iiwa)
-        X_WG, V_WG = self._gripper(ctx)
-        ee = kinematic_ball.point_state(*_arrays(X_WG, V_WG), kinematics.P_GB_M)  # the ball point p_GB
-        ball = st.ball_body
-        ball_p = plant.EvalBodyPoseInWorld(ctx, ball).translation()
-        ball_v = plant.EvalBodySpatialVelocityInWorld(ctx, ball).translational()
-        fingers = plant.GetPositions(ctx, st.wsg)
-        tr = self._trace
-        if tr["t_s"] and abs(tr["t_s"][-1] - t) < 1e-12:
+        x = self._plant.GetPositionsAndVelocities(ctx)
+        if self._t_s and abs(self._t_s[-1] - t) < 1e-12:
             # The simulator calls the monitor again at the same time (e.g. at
             # Initialize and after an event): keep the latest state only.
-            for k in TRACE_FIELDS:
-                tr[k].pop()
-        tr["t_s"].append(t)
-        tr["q_rad"].append(q.copy())
-        tr["qd_radps"].append(qd.copy())
-        tr["ee_p_m"].append(ee.p_m)
-        tr["ee_v_mps"].append(ee.v_mps)
-        tr["ball_p_m"].append(ball_p.copy())
-        tr["ball_v_mps"].append(ball_v.copy())
-        tr["wsg_width_m"].append(float(fingers.sum()))
-        if self._dynamic and not self._touched:
-            # ‖v_ball − v_hand‖, v_hand the gripper body's velocity at the ball's centre: kept from the
-            # step before the ball first touches the hand (the contact has slowed it by the step after).
-            v_hand = V_WG.translational() + np.cross(V_WG.rotational(), ball_p - X_WG.translation())
-            self._previous_relative_speed_mps = float(np.linalg.norm(ball_v - v_hand))
+            self._t_s.pop()
+            self._x.pop()
+        self._t_s.append(t)
+        self._x.append(x)
+
+
+class _StateColumns:
+    """Where the trace's columns sit in the station plant's state [q; v]."""
+
+    def __init__(self, station):
+        plant = station.plant
+        q_all, v_all = np.arange(plant.num_positions()), np.arange(plant.num_velocities())
+        nq = plant.num_positions()
+        self.iiwa_q = plant.GetPositionsFromArray(station.iiwa, q_all).astype(int)
+        self.iiwa_v = nq + plant.GetVelocitiesFromArray(station.iiwa, v_all).astype(int)
+        self.wsg_q = plant.GetPositionsFromArray(station.wsg, q_all).astype(int)
+        ball = station.ball_body
+        # A free body's q is [quaternion; p_WB] and its v [ω_WB; v_WB], both in the world.
+        self.ball_p = ball.floating_positions_start() + 4 + np.arange(3)
+        self.ball_v = nq + ball.floating_velocities_start_in_v() + 3 + np.arange(3)
+        self._scratch = None
+
+    def scratch_context(self, plant):
+        """A context of the plant's own, to evaluate a recorded state in."""
+        if self._scratch is None:
+            self._scratch = plant.CreateDefaultContext()
+        return self._scratch
 
 
 def _arrays(X_WG, V_WG):

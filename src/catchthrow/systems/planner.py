@@ -49,6 +49,7 @@ class MotionPlanner(LeafSystem):
         super().__init__()
         self._settings = FsmSettings.of_scenario(scenario, q_ready_rad)
         self._recent: dict = {}
+        self._recent_vectors: dict = {}
         self._throw_planner = throw_planner
         self._prediction = self.DeclareAbstractInputPort("prediction", AbstractValue.Make(None))
         self._catch_plan = self.DeclareAbstractInputPort("catch_plan", AbstractValue.Make(None))
@@ -155,8 +156,20 @@ class MotionPlanner(LeafSystem):
         output.SetFromVector([self._width(context)])
 
     def _calc_reference(self, context, output):
+        # Kept whole, like `_reference`'s answers: the vector is a function of the FSM, the trajectory and the time.
+        fsm = context.get_abstract_state(self._fsm).get_value()
+        traj = fsm_steps.reference_trajectory(fsm, lambda: self._catch_plan.Eval(context))
+        key = (id(fsm), id(traj), context.get_time())
+        hit = self._recent_vectors.get(key)
+        if hit is not None and hit[0] is fsm and hit[1] is traj:
+            output.SetFromVector(hit[2])
+            return
         q, qd, qdd = self._reference(context)
-        output.SetFromVector(np.concatenate([q, qd, qdd, [self._width(context)]]))
+        vector = np.concatenate([q, qd, qdd, [self._width(context)]])
+        if len(self._recent_vectors) >= _RECENT_REFERENCES:
+            self._recent_vectors.pop(next(iter(self._recent_vectors)))
+        self._recent_vectors[key] = (fsm, traj, vector)  # holds both: their ids are not reused while it lives
+        output.SetFromVector(vector)
 
     def _calc_fsm(self, context, output):
         output.set_value(context.get_abstract_state(self._fsm).get_value())
