@@ -31,7 +31,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from catchthrow.config import Ball
-from catchthrow.robot import kinematics, models
+from catchthrow.robot import batched_kinematics, kinematics, models
 from catchthrow.robot.models import ball as ball_model
 
 DEFAULT_BALL = Ball()  # the `default` scenario's ball: r = 35 mm, m = 58 g, e = 0.75
@@ -307,11 +307,11 @@ def test_jacobian_matches_drake(station: Station, configs: np.ndarray) -> None:
 
 def test_batched_point_states_are_the_ball_points_motion_row_by_row(station: Station, configs: np.ndarray) -> None:
     """The monitor's trace takes p_GB's position and velocity for a whole trial at once
-    (`kinematics.point_states`): the same as point by point, and as Drake's J_v q̇."""
+    (`batched_kinematics.point_states`): the same as point by point, and as Drake's J_v q̇."""
     plant, ctx = station.plant, station.plant_context
     rng = np.random.default_rng(7)
     q, qd = configs[:100], rng.normal(0.0, 1.5, (100, kinematics.NUM_JOINTS))
-    p, v = kinematics.point_states(q, qd)
+    p, v = batched_kinematics.point_states(q, qd)
     assert p.shape == v.shape == (100, 3)
     np.testing.assert_allclose(p, [kinematics.point_position(x) for x in q], rtol=0, atol=1e-15)
     np.testing.assert_allclose(v, [kinematics.point_velocity(a, b) for a, b in zip(q, qd, strict=True)], rtol=0,

@@ -157,30 +157,3 @@ def point_velocity(
 def wrist_centre(q_rad: np.ndarray) -> np.ndarray:
     """Position of the wrist centre (origin of frames 5 and 6), base frame."""
     return link_poses(q_rad)[4, :3, 3]
-
-
-def point_states(q_rad: np.ndarray, qd_radps: np.ndarray, p_GP_m: np.ndarray = P_GB_M) -> tuple[np.ndarray, np.ndarray]:
-    """(p, v) of a point fixed in G for N joint states at once, (N, 3) each,
-    base frame: `point_position` and `point_velocity` row by row, the
-    products batched over the rows (the monitor's trace, a few thousand
-    samples a trial)."""
-    q = np.asarray(q_rad, dtype=float).reshape(-1, NUM_JOINTS)
-    qd = np.asarray(qd_radps, dtype=float).reshape(-1, NUM_JOINTS)
-    n = len(q)
-    X = np.broadcast_to(np.eye(4), (n, 4, 4))
-    T = np.zeros((n, 4, 4))
-    T[:, 3, 3] = 1.0
-    z, o = np.empty((NUM_JOINTS, n, 3)), np.empty((NUM_JOINTS, n, 3))
-    for i in range(NUM_JOINTS):
-        ca, sa, d = _COS_ALPHA[i], _SIN_ALPHA[i], MDH_D_M[i]
-        ct, st = np.cos(q[:, i]), np.sin(q[:, i])
-        T[:, 0, 0], T[:, 0, 1], T[:, 0, 3] = ct, -st, MDH_A_M[i]
-        T[:, 1, 0], T[:, 1, 1], T[:, 1, 2], T[:, 1, 3] = st * ca, ct * ca, -sa, -sa * d
-        T[:, 2, 0], T[:, 2, 1], T[:, 2, 2], T[:, 2, 3] = st * sa, ct * sa, ca, ca * d
-        X = X @ T
-        z[i], o[i] = X[:, :3, 2], X[:, :3, 3]
-    X_0G = X @ GRIPPER_MOUNT
-    p = X_0G[:, :3, :3] @ np.asarray(p_GP_m, dtype=float) + X_0G[:, :3, 3]
-    # v = Σ_i q̇_i z_i × (p − o_i): the Jacobian's translational rows times q̇.
-    v = np.einsum("in,inj->nj", qd.T, cross_rows(z, p[None] - o))
-    return p, v

@@ -38,9 +38,10 @@ from pydrake.systems.framework import EventStatus
 
 from catchthrow.planning.failure import FailureReason
 from catchthrow.planning.fsm import FsmState, Mode
-from catchthrow.robot import kinematics
+from catchthrow.robot import batched_kinematics, kinematics
 from catchthrow.robot.limits import TORQUE_LIMIT_NM
 from catchthrow.sim import kinematic_ball
+from catchthrow.sim.plant_state import StateColumns
 from catchthrow.sim.trace import SAME_TIME_S, TRACE_FIELDS
 from catchthrow.systems.tactile_sensor import ball_contacts
 
@@ -136,7 +137,7 @@ class SimulationMonitor:
         # columns (and the ball point's motion, batched) are taken out in `trace()`.
         self._t_s: list[float] = []
         self._x: list[np.ndarray] = []
-        self._columns = _StateColumns(handles.station)
+        self._columns = StateColumns(handles.station)
         self._base_m = scenario.base_position_m()
         g = scenario.gripper
         self._close_time_s = max((g.open_width_m - g.closed_width_m) / 2 / g.finger_speed_mps, 1e-3)
@@ -193,7 +194,7 @@ class SimulationMonitor:
             return {k: np.asarray([]) for k in TRACE_FIELDS}
         c = self._columns
         q, qd = x[:, c.iiwa_q], x[:, c.iiwa_v]
-        ee_p, ee_v = kinematics.point_states(q, qd)
+        ee_p, ee_v = batched_kinematics.point_states(q, qd)
         return {
             "t_s": t,
             "q_rad": q,
@@ -402,7 +403,7 @@ class SimulationMonitor:
         self._grasp_checked = True
         i = int(np.argmin(np.abs(np.asarray(self._t_s) - t_c_s)))
         x, c = self._x[i], self._columns
-        ee_p, _ = kinematics.point_states(x[c.iiwa_q], x[c.iiwa_v])
+        ee_p, _ = batched_kinematics.point_states(x[c.iiwa_q], x[c.iiwa_v])
         distance = kinematic_ball.grasp_distance_m(x[c.ball_p], ee_p[0] + self._base_m)
         eps = self._s.catch.epsilon_c_m
         if kinematic_ball.grasp_misses(distance, eps):
@@ -467,29 +468,6 @@ class SimulationMonitor:
             self._x.pop()
         self._t_s.append(t)
         self._x.append(x)
-
-
-class _StateColumns:
-    """Where the trace's columns sit in the station plant's state [q; v]."""
-
-    def __init__(self, station):
-        plant = station.plant
-        q_all, v_all = np.arange(plant.num_positions()), np.arange(plant.num_velocities())
-        nq = plant.num_positions()
-        self.iiwa_q = plant.GetPositionsFromArray(station.iiwa, q_all).astype(int)
-        self.iiwa_v = nq + plant.GetVelocitiesFromArray(station.iiwa, v_all).astype(int)
-        self.wsg_q = plant.GetPositionsFromArray(station.wsg, q_all).astype(int)
-        ball = station.ball_body
-        # A free body's q is [quaternion; p_WB] and its v [ω_WB; v_WB], both in the world.
-        self.ball_p = ball.floating_positions_start() + 4 + np.arange(3)
-        self.ball_v = nq + ball.floating_velocities_start_in_v() + 3 + np.arange(3)
-        self._scratch = None
-
-    def scratch_context(self, plant):
-        """A context of the plant's own, to evaluate a recorded state in."""
-        if self._scratch is None:
-            self._scratch = plant.CreateDefaultContext()
-        return self._scratch
 
 
 def _arrays(X_WG, V_WG):
