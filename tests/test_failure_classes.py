@@ -5,6 +5,7 @@ measured for it. Seed 300 with ground-truth perception succeeds as shipped
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from catchthrow.config import load_scenario
@@ -64,12 +65,37 @@ def test_fingers_that_close_again_after_release_disturb_the_ball(fresh_diagrams,
 def test_torque_limits_scaled_down_saturate_the_throw(fresh_diagrams, monkeypatch):
     """At 36 % of rated torque the throw's demand (about 0.5 of rated as
     shipped) saturates; the arm lags and then overshoots."""
-    monkeypatch.setattr(diagram, "TORQUE_LIMIT_NM", diagram.TORQUE_LIMIT_NM * 0.36)
-    monkeypatch.setattr(monitor, "TORQUE_LIMIT_NM", monitor.TORQUE_LIMIT_NM * 0.36)
+    limit = monitor.TORQUE_LIMIT_NM * 0.36
+    monkeypatch.setattr(diagram, "TORQUE_LIMIT_NM", limit)
+    monkeypatch.setattr(monitor, "TORQUE_LIMIT_NM", limit)
+    # The audit (read from the diagram's per-step log) against the command evaluated at each of the
+    # monitor's calls, in the context it is called with: the same numbers, exactly.
+    seen, monitors = [], []
+    call = monitor.SimulationMonitor.__call__
+
+    def evaluating(self, root_context):
+        port = self._h.torque_command
+        tau = port.Eval(port.get_system().GetMyContextFromRoot(root_context))
+        fsm, t = self._fsm_of(root_context), root_context.get_time()
+        in_throw = fsm.throw is not None and fsm.t_c_s is not None and fsm.t_c_s <= t <= fsm.throw.t_release_s
+        seen.append((t, np.abs(tau) / limit, in_throw))
+        monitors[:] = [self]
+        return call(self, root_context)
+
+    monkeypatch.setattr(monitor.SimulationMonitor, "__call__", evaluating)
     rec = _run()
     assert rec["failure"]["reason"] == "torque_saturated" and rec["caught"]
     assert rec["torque_saturation_s"] > 0.01 and max(rec["peak_torque_demand_ratio"]) > 1.0
     assert "saturated for" in rec["failure"]["message"]
+    times = np.array([t for t, _, _ in seen])
+    ratios = np.array([r for _, r, _ in seen])
+    in_throw = np.array([w for _, _, w in seen])
+    over, steps = np.any(ratios > 1.0, axis=1), np.diff(times, prepend=times[0])
+    contact = monitors[0].outcome().contact
+    np.testing.assert_array_equal(contact.peak_torque_demand_ratio, ratios.max(axis=0))
+    assert contact.torque_saturation_s == pytest.approx(float(np.sum(steps[over])), abs=1e-12)
+    assert contact.torque_saturation_in_throw_s == pytest.approx(float(np.sum(steps[over & in_throw])), abs=1e-12)
+    assert 0.0 < contact.torque_saturation_in_throw_s <= contact.torque_saturation_s
 
 
 @pytest.mark.slow
