@@ -23,14 +23,17 @@ def _run_one(scenario_yaml: str, settings, out_dir: str) -> str:
 
 def settings_from_flags(args):
     """The run's settings from `learn`'s flags; ValueError naming the flag and its allowed range."""
-    from catchthrow.perception.landing_sensor import LandingSensor
-    from catchthrow.runner.learning import LearningSettings
+    from catchthrow.perception.landing_sensor import LATENCY_RANGE_S, NOISE_STD_RANGE_M, LandingSensor
+    from catchthrow.planning.landing_correction import GAIN_FLOOR_RANGE
+    from catchthrow.runner.learning import SETTING_RANGES, LearningSettings
 
-    checks = (("--balls", args.balls, 1, 10_000, ""), ("--interval_s", args.interval_s, 0.1, 60.0, " s"),
-              ("--sensor_noise_m", args.sensor_noise_m, 0.0, 0.5, " m"),
-              ("--sensor_latency_s", args.sensor_latency_s, 0.0, 10.0, " s"), ("--gain_floor", args.gain_floor, 0.0, 1.0, ""),
-              ("--sort_apart_m", args.sort_apart_m, 0.0, 2.0, " m"),
-              ("--workers", 1 if args.workers is None else args.workers, 1, 256, ""))
+    checks = (
+        *((f"--{name}", getattr(args, name), lo, hi, unit) for name, (lo, hi, unit) in SETTING_RANGES.items()),
+        ("--sensor_noise_m", args.sensor_noise_m, *NOISE_STD_RANGE_M, " m"),
+        ("--sensor_latency_s", args.sensor_latency_s, *LATENCY_RANGE_S, " s"),
+        ("--gain_floor", args.gain_floor, *GAIN_FLOOR_RANGE, ""),
+        ("--workers", 1 if args.workers is None else args.workers, 1, 256, ""),
+    )
     for flag, value, lo, hi, unit in checks:
         if not lo <= value <= hi:
             raise ValueError(f"{flag}: {value:g} is out of range (allowed: {lo:g} to {hi:g}{unit})")

@@ -18,6 +18,10 @@ import numpy as np
 
 from catchthrow import seeds
 
+# The allowed ranges (the sensor's own check and `catchthrow learn`'s flags).
+NOISE_STD_RANGE_M = (0.0, 0.5)
+LATENCY_RANGE_S = (0.0, 10.0)
+
 
 @dataclass(frozen=True)
 class LandingMeasurement:
@@ -45,10 +49,11 @@ class LandingSensor:
     latency_s: float = 0.1
 
     def __post_init__(self):
-        if not 0.0 <= self.noise_std_m <= 0.5:
-            raise ValueError(f"noise_std_m {self.noise_std_m!r}: allowed 0 to 0.5 m")
-        if not 0.0 <= self.latency_s <= 10.0:
-            raise ValueError(f"latency_s {self.latency_s!r}: allowed 0 to 10 s")
+        (lo, hi), (lo_s, hi_s) = NOISE_STD_RANGE_M, LATENCY_RANGE_S
+        if not lo <= self.noise_std_m <= hi:
+            raise ValueError(f"noise_std_m {self.noise_std_m!r}: allowed {lo:g} to {hi:g} m")
+        if not lo_s <= self.latency_s <= hi_s:
+            raise ValueError(f"latency_s {self.latency_s!r}: allowed {lo_s:g} to {hi_s:g} s")
 
     def measure(self, landing_point_m, t_landing_s: float, *, scenario_seed: int, trial_seed: int) -> LandingMeasurement:
         """The report of a ball that landed at `landing_point_m` (world, on the

@@ -28,6 +28,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+# The allowed range of `gain_floor` (the correction's own check and `catchthrow learn`'s flag).
+GAIN_FLOOR_RANGE = (0.0, 1.0)
+
 
 def throw_frame(base_m, aim_m) -> np.ndarray:
     """Rows: the horizontal unit vector from the base to the aim point, and
@@ -66,8 +69,9 @@ class LandingCorrection:
     _pending: list[Observation] = field(default_factory=list)
 
     def __post_init__(self):
-        if not 0.0 <= self.gain_floor <= 1.0:
-            raise ValueError(f"gain_floor {self.gain_floor!r}: allowed 0 to 1")
+        lo, hi = GAIN_FLOOR_RANGE
+        if not lo <= self.gain_floor <= hi:
+            raise ValueError(f"gain_floor {self.gain_floor!r}: allowed {lo:g} to {hi:g}")
         if not self.gate_m > 0.0:
             raise ValueError(f"gate_m {self.gate_m!r}: allowed above 0 m")
 

@@ -23,7 +23,7 @@ import json
 
 import numpy as np
 
-from catchthrow.config import Scenario
+from catchthrow.config import Scenario, with_overrides
 from catchthrow.files import atomic_write
 from catchthrow.perception.landing_sensor import LandingSensor
 from catchthrow.planning.landing_correction import LandingCorrection, Observation, throw_frame
@@ -31,6 +31,8 @@ from catchthrow.runner.jsonl import record_line
 from catchthrow.runner.rundir import RunDir, RunDirError
 
 LEARNING_FILE = "learning.json"
+# The allowed ranges (the settings' own check and `catchthrow learn`'s flags): (low, high, unit).
+SETTING_RANGES = {"balls": (1, 10_000, ""), "interval_s": (0.1, 60.0, " s"), "sort_apart_m": (0.0, 2.0, " m")}
 
 
 @dc.dataclass(frozen=True)
@@ -61,12 +63,10 @@ class LearningSettings:
     sort_apart_m: float = 0.0
 
     def __post_init__(self):
-        if not 1 <= self.balls <= 10_000:
-            raise ValueError(f"balls {self.balls!r}: allowed 1 to 10000")
-        if not 0.1 <= self.interval_s <= 60.0:
-            raise ValueError(f"interval_s {self.interval_s!r}: allowed 0.1 to 60 s")
-        if not 0.0 <= self.sort_apart_m <= 2.0:
-            raise ValueError(f"sort_apart_m {self.sort_apart_m!r}: allowed 0 to 2 m")
+        for name, (lo, hi, unit) in SETTING_RANGES.items():
+            value = getattr(self, name)
+            if not lo <= value <= hi:
+                raise ValueError(f"{name} {value!r}: allowed {lo:g} to {hi:g}{unit}")
 
     def to_dict(self) -> dict:
         return dc.asdict(self)
@@ -74,7 +74,7 @@ class LearningSettings:
 
 def aimed_at(scenario: Scenario, aim_m) -> Scenario:
     """The scenario with its throw aimed at `aim_m` (a run-time target, `target.throw_to_m`)."""
-    return dc.replace(scenario, target=dc.replace(scenario.target, throw_to_m=[float(v) for v in aim_m]))
+    return with_overrides(scenario, target={"throw_to_m": [float(v) for v in aim_m]})
 
 
 def ball_target_m(scenario: Scenario, settings: LearningSettings, ball: int) -> np.ndarray:
