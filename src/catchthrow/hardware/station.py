@@ -95,8 +95,7 @@ class StationHandles:
 
     diagram: object
     station: object
-    torque_command: object
-    torque_log: object = None  # the command at every step's end (the monitor's torque audit)
+    torque_log: object  # the driver's commanded torque at every step's end (the monitor's torque audit)
     planner: object = None
     predictor: object = None
 
@@ -210,7 +209,7 @@ class HardwareStation:
         diagram = builder.Build()
         diagram.set_name("hardware_station")
         self.handles = StationHandles(
-            diagram=diagram, station=station, torque_command=audit.get_output_port(), torque_log=torque_log
+            diagram=diagram, station=station, torque_log=torque_log
         )
         self.station = station
         self.simulator = Simulator(diagram)

@@ -17,16 +17,16 @@ catch states of the `default` design's library, the entry
 throw stays within THROW_SPEED_FRACTION, landing on that grid target
 exactly, kept only when the released ball clears the hand, as planned or
 with the FSM's turn of the wrist (planning.release_clearance: a throw
-solved for landing alone is mostly blocked there). At run time the entries of the grid targets nearest to the given
-one are re-aimed at it (retarget.py: turned to its bearing, their release
-velocity moved the least rated-speed-weighted amount to its distance and
-height), a millisecond's work before the first catch.
+solved for landing alone is mostly blocked there). At run time the entries
+of the grid targets nearest to the given one are re-aimed at it
+(retarget.py: turned to its bearing, their release velocity moved the
+least rated-speed-weighted amount to its distance and height), a
+millisecond's work before the first catch.
 
-The library is valid for one robot setup: the base height, the throw's tail,
-the ball's radius, the gripper's opening and release ramp, and this code
-(`setup_key`). A scenario with another
-setup has none, and its run-time targets are re-aimed from its own design
-only.
+The library is valid for one robot setup: the base height, the throw's
+tail, the ball's radius, the gripper's opening and release ramp, and this
+code (`setup_key`). A scenario with another setup has none, and its
+run-time targets are re-aimed from its own design only.
 """
 
 from __future__ import annotations
