@@ -9,6 +9,7 @@ Commands:
   sweep-report  the sweep's report again, from its directory
   coverage      the catch planner against the catchability oracle over a launcher grid
   learn         balls one after another, the throw learning from where they land, and without
+  stream        balls launched Δ apart, caught and thrown without a reset; balls per minute on target
   station, controller, hil   the planner as a controller behind the iiwa's and WSG 50's LCM drivers,
                 the simulated hardware, and both as two processes (docs/hardware.md)
 
@@ -459,6 +460,10 @@ def build_parser() -> argparse.ArgumentParser:
     from catchthrow.learning.commands import add_learning_parser
 
     add_learning_parser(sub, scenario_flags=_add_scenario_flags, seed=_seed, run=cmd_learn)
+    from catchthrow.runner.stream_commands import add_stream_parser
+
+    add_stream_parser(sub, scenario_flags=_add_scenario_flags, seed=_seed, scenario_of=_scenario,
+                      output_path=_output_path, bad_input=BadInput)
 
     add_hardware_parsers(sub, scenario_flags=_add_scenario_flags, seed=_seed,
                          run={"station": cmd_station, "controller": cmd_controller, "hil": cmd_hil})

@@ -40,6 +40,11 @@ class SelectorState:
     # (not published; `plan` stays None), and the prediction it was made on.
     pending: NoCatch | None = None
     pending_prediction: object = None
+    # A stream's next ball (sim/stream.py): the arm's motion before the first plan, which that plan
+    # starts from (its state at the plan's time; None: at rest in the ready posture), and the time
+    # before which no first plan is made (the arm is still on its way to the ready posture).
+    start: object = None
+    not_before_s: float = float("-inf")
 
     def __deepcopy__(self, memo):
         # Immutable by construction (frozen, replaced on change, arrays never
@@ -97,10 +102,15 @@ class CatchSelection:
             if s.pending is not None:  # a provisional NoCatch (retry_after_no_catch)
                 approaching = self.approaching(prediction, t)
                 if not approaching:
-                    return SelectorState(plan=s.pending, calls=s.calls)  # the ball has passed: final
+                    return SelectorState(plan=s.pending, calls=s.calls, start=s.start)  # the ball has passed: final
                 if self._path_shift_m(prediction, s.pending_prediction, t) < REPLAN_SHIFT_M:
                     return s  # the same path as last time: the same answer
-            q_now, qd_now = self.q_ready_rad, np.zeros(7)
+            if t < s.not_before_s - 1e-9:
+                return s
+            if s.start is None:
+                q_now, qd_now = self.q_ready_rad, np.zeros(7)
+            else:
+                q_now, qd_now = _state_at(s.start, t)
         rng = seeds.rng("grasp_selector", self.catch.selector_seed, trial_seed, s.calls)
         # The time-optimal rescue for a first plan, and to re-plan one: a
         # Hermite plan in hand is kept when its re-plan finds none, as before.
@@ -122,8 +132,11 @@ class CatchSelection:
         if isinstance(new, NoCatch) and isinstance(plan, CatchPlan):
             new = plan  # keep the plan we have rather than give up
         elif isinstance(new, NoCatch) and self.retry_after_no_catch and (approaching or self.approaching(prediction, t)):
-            return SelectorState(plan=None, calls=s.calls + 1, pending=new, pending_prediction=prediction)
-        return SelectorState(plan=new, calls=s.calls + 1)
+            return SelectorState(
+                plan=None, calls=s.calls + 1, pending=new, pending_prediction=prediction, start=s.start,
+                not_before_s=s.not_before_s,
+            )
+        return SelectorState(plan=new, calls=s.calls + 1, start=s.start, not_before_s=s.not_before_s)
 
     def approaching(self, prediction, t: float) -> bool:
         """Whether the predicted ball's closest approach to the shoulder is
@@ -138,3 +151,10 @@ class CatchSelection:
         stretch a catch could be planned on (the next _APPROACH_HORIZON_S)."""
         times = t + self.catch.min_lead_s + np.linspace(0.0, _APPROACH_HORIZON_S, 41)
         return float(np.max(np.linalg.norm(prediction.position(times) - before.position(times), axis=1)))
+
+
+def _state_at(trajectory, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """(q, q̇) of a trajectory at t; at rest at its end after it."""
+    if t >= trajectory.end_time_s:
+        return trajectory.position(trajectory.end_time_s), np.zeros(7)
+    return trajectory.position(t), trajectory.velocity(t)

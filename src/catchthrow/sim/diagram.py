@@ -37,6 +37,7 @@ from catchthrow.robot.control_plant import make_control_plant
 from catchthrow.robot.limits import TORQUE_LIMIT_NM
 from catchthrow.systems.ball_aerodynamics import BallAerodynamicForce
 from catchthrow.systems.ball_predictor import GroundTruthBallPredictor
+from catchthrow.systems.ball_slot import BallSlotSelector
 from catchthrow.systems.ball_tracker import CameraBallTracker
 from catchthrow.systems.camera import Camera, add_camera
 from catchthrow.systems.camera_scene import add_camera_scene
@@ -64,6 +65,8 @@ class CatchThrowDiagram:
     torque_log: VectorLogSink | None = None
     # The systems that draw from the trial's seed (each has a `trial_seed` parameter).
     seeded: tuple = ()
+    # A stream's: which ball perception reports (systems/ball_slot.py; None with one ball).
+    ball_slot: BallSlotSelector | None = None
 
     def reset_to_defaults(self, root_context) -> None:
         """Every system's state and parameters in `root_context` back to its
@@ -113,20 +116,33 @@ def add_live_view(builder: DiagramBuilder, station: Station, meshcat) -> None:
 
 
 def build_diagram(
-    scenario: Scenario, design: ThrowDesign, trial_seed: int, *, meshcat=None, throw_planner: ThrowPlanner | None = None
+    scenario: Scenario, design: ThrowDesign, trial_seed: int, *, meshcat=None, throw_planner: ThrowPlanner | None = None,
+    ball_slots: int = 1,
 ) -> CatchThrowDiagram:
     """The whole diagram for trials of `scenario` with its offline throw
     `design` (`planning.design.load_design`); `trial_seed` seeds the grasp
     selector and the perception noise (the default of their `trial_seed`
     parameters: `CatchThrowDiagram.start_trial` sets another trial's). The
-    throw at t_c is the scenario's planner's, or `throw_planner`'s."""
+    throw at t_c is the scenario's planner's, or `throw_planner`'s.
+    `ball_slots` > 1: a stream's plant with that many balls, perception
+    reporting the one `ball_slot` selects (ground truth and mocap only; no
+    air forces)."""
     if throw_planner is None:
         throw_planner = ScenarioThrowPlanner(scenario, design)
+    air = BallAerodynamics.of_scenario(scenario)
+    if ball_slots > 1 and (scenario.perception.mode == "camera" or air.active):
+        raise ValueError("a diagram with several balls takes ground-truth or mocap perception and no air forces")
     builder = DiagramBuilder()
-    station = add_station(builder, scenario)
+    station = add_station(builder, scenario, balls=ball_slots)
     plant = station.plant
     dt = scenario.simulation.time_step_s
-    air = BallAerodynamics.of_scenario(scenario)
+    ball_slot = None
+    ball_state = plant.get_state_output_port(station.ball)
+    if ball_slots > 1:
+        ball_slot = builder.AddNamedSystem("ball_slot", BallSlotSelector(ball_slots))
+        for i, instance in enumerate(station.balls):
+            builder.Connect(plant.get_state_output_port(instance), ball_slot.GetInputPort(f"ball_state_{i}"))
+        ball_state = ball_slot.GetOutputPort("ball_state")
     if air.active:
         aero = builder.AddNamedSystem(
             "ball_aerodynamics", BallAerodynamicForce(model=air, ball_body_index=station.ball_body.index())
@@ -160,12 +176,12 @@ def build_diagram(
                 perception_cfg=P, step_s=dt, seed=(scenario.random_seed, trial_seed), drag_per_m=predictor_drag_per_m
             ),
         )
-        builder.Connect(plant.get_state_output_port(station.ball), predictor.GetInputPort("ball_state"))
+        builder.Connect(ball_state, predictor.GetInputPort("ball_state"))
     else:
         predictor = builder.AddNamedSystem(
             "ball_trajectory_predictor", GroundTruthBallPredictor(delay_s=P.delay_s, period_s=dt, drag_per_m=predictor_drag_per_m)
         )
-        builder.Connect(plant.get_state_output_port(station.ball), predictor.GetInputPort("ball_state"))
+        builder.Connect(ball_state, predictor.GetInputPort("ball_state"))
 
     selector = builder.AddNamedSystem(
         "grasp_selector",
@@ -222,7 +238,7 @@ def build_diagram(
         tactile = builder.AddNamedSystem(
             "finger_tactile_sensor",
             FingerTactileSensor(
-                ball_body_index=station.ball_body.index(),
+                ball_body_index=tuple(plant.GetBodyByName(models.BALL_BODY, b).index() for b in station.balls),
                 finger_body_indices=[plant.GetBodyByName(name, station.wsg).index() for name in models.WSG_FINGER_LINKS],
                 base_m=scenario.base_position_m(),
                 noise_std_m=scenario.gripper.tactile_noise_std_m,
@@ -290,5 +306,6 @@ def build_diagram(
     diagram = builder.Build()
     diagram.set_name("catch_to_throw")
     return CatchThrowDiagram(
-        diagram, station, predictor, selector, planner, controller, camera, torque_command, torque_log, tuple(seeded)
+        diagram, station, predictor, selector, planner, controller, camera, torque_command, torque_log, tuple(seeded),
+        ball_slot,
     )

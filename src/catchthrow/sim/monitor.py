@@ -126,7 +126,7 @@ class SimulationMonitor:
     simulator's clock (the trace and the events are in the trial's time,
     from the launch)."""
 
-    def __init__(self, simulator, handles, scenario, *, fsm_of=None, t0_s: float = 0.0):
+    def __init__(self, simulator, handles, scenario, *, fsm_of=None, t0_s: float = 0.0, clear_torque_log: bool = True):
         self._sim = simulator
         self._h = handles
         self._fsm_of = fsm_of or (lambda root: handles.planner.fsm(handles.planner.GetMyContextFromRoot(root)))
@@ -183,7 +183,7 @@ class SimulationMonitor:
         # The torque audit: each call's (simulator time, step, in the throw); the torques themselves are
         # the diagram's log of the command (`torque_log`, a C++ sink read once, in outcome()).
         self._audit_calls: list[tuple[float, float, bool]] = []
-        if self._dynamic:
+        if self._dynamic and clear_torque_log:  # a stream's monitors share the log from the start
             handles.torque_log.FindMutableLog(simulator.get_mutable_context()).Clear()
         self._t_prev_s: float | None = None
         self._t_launch_call_s: float | None = None  # the first call's time: before any step

@@ -149,12 +149,12 @@ def run_trial(
 
 def monitored_record(
     scenario: Scenario, seed: int, launch: Launch, fsm: FsmState, monitor: SimulationMonitor, handles, root_context,
-    *, error: str | None,
+    *, error: str | None, perception: PerceptionRecord | None = None,
 ) -> tuple[TrialRecord, dict]:
     """(the record, the trace) of a trial `monitor` watched to its end, with
     the planner's final `fsm`: γ and the torque audit on the control plant,
-    and what perception saw (`perception_metrics`). The in-process trial's
-    and the hardware station's."""
+    and what perception saw (`perception_metrics`, unless given). The
+    in-process trial's, the hardware station's and a stream's ball's."""
     trace = monitor.trace()
     trace["base_height_m"] = np.array(scenario.robot.base_height_m)
     outcome = monitor.outcome()
@@ -163,17 +163,20 @@ def monitored_record(
     record = simulated_record(
         scenario, seed, launch, fsm, outcome, trace,
         error=error, gamma=gamma, max_torque_ratio=max_torque_ratio,
-        perception=perception_metrics(scenario, handles, root_context, fsm, launch),
+        perception=perception if perception is not None else perception_metrics(scenario, handles, root_context, fsm, launch),
     )
     return record, trace
 
 
-def perception_metrics(scenario: Scenario, handles, root_context, fsm: FsmState, launch: Launch) -> PerceptionRecord:
+def perception_metrics(
+    scenario: Scenario, handles, root_context, fsm: FsmState, launch: Launch, *, t_launch_s: float = 0.0
+) -> PerceptionRecord:
     """What perception saw and when, and how far off the intercept it gave was.
 
     `intercept_prediction_error_m`: the intercept point of the catch plan in
     force at t_c against the true ball position at the planned intercept time
-    (eq. 11 from the launch: the ball flies free until it is caught).
+    (eq. 11 from the launch, at `t_launch_s` in the simulator's clock: the
+    ball flies free until it is caught).
     """
     out = {"t_usable_prediction_s": fsm.t_detect_s}
     plan = fsm.catch_plan
@@ -183,10 +186,10 @@ def perception_metrics(scenario: Scenario, handles, root_context, fsm: FsmState,
         air = BallAerodynamics.of_scenario(scenario)
         if air.active:  # the air's flight, integrated independently of the simulator
             true_p = position_with_aerodynamics(
-                air, launch.position_m, launch.velocity_mps, scenario.flight.spin_radps, plan.t_intercept_s
+                air, launch.position_m, launch.velocity_mps, scenario.flight.spin_radps, plan.t_intercept_s - t_launch_s
             )
         else:
-            true_p = ballistics.position_at(launch.position_m, launch.velocity_mps, plan.t_intercept_s)
+            true_p = ballistics.position_at(launch.position_m, launch.velocity_mps, plan.t_intercept_s - t_launch_s)
         out["intercept_prediction_error_m"] = float(np.linalg.norm(np.asarray(plan.p_intercept_m) - true_p))
     predictor = handles.predictor
     if predictor is None:  # the hardware station's trial: the controller's tracker is in another process

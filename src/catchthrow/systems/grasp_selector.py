@@ -83,6 +83,10 @@ class GraspSelector(LeafSystem):
     def selector_state(self, context) -> SelectorState:
         return context.get_abstract_state(self._state).get_value()
 
+    def set_state(self, context, s: SelectorState) -> None:
+        """Start from `s` (a stream's next ball: where its first plan starts from, and when)."""
+        context.get_mutable_abstract_state(self._state).set_value(s)
+
 
 def catch_selection(
     catch: Catch, base_m, q_ready_rad, *, throw_speed_ratio=None, confirmation_delay_s: float = 0.0,

@@ -65,11 +65,15 @@ class MotionPlanner(LeafSystem):
         self._wsg_state = self.DeclareVectorInputPort("wsg_state", BasicVector(4))
         self._ball_in_hand = self.DeclareAbstractInputPort("ball_in_hand", AbstractValue.Make(None))
         self._fsm = self.DeclareAbstractState(AbstractValue.Make(FsmState()))
+        # A stream's next ball (sim/stream.py): the motion the arm follows until there is a catch plan
+        # (None: hold the ready posture).
+        self._approach = self.DeclareAbstractState(AbstractValue.Make(_Held(None)))
         self.DeclarePeriodicUnrestrictedUpdateEvent(scenario.simulation.time_step_s, 0.0, self._update)
         # The reference is a function of the time, the FSM and the catch plan
         # alone: its outputs are computed again only when one of them changes.
         reference_sources = {
-            self.time_ticket(), self.abstract_state_ticket(self._fsm), self.input_port_ticket(self._catch_plan.get_index())
+            self.time_ticket(), self.abstract_state_ticket(self._fsm), self.input_port_ticket(self._catch_plan.get_index()),
+            self.abstract_state_ticket(self._approach),
         }
         for name, size, calc in (
             ("iiwa_desired_state", 14, self._calc_desired),
@@ -123,10 +127,18 @@ class MotionPlanner(LeafSystem):
         }
         return q_m, qd_m, errors
 
+    def set_approach(self, context, trajectory) -> None:
+        """The motion to follow until there is a catch plan (a stream's way to its next ball)."""
+        context.get_mutable_abstract_state(self._approach).set_value(_Held(trajectory))
+
     # --- outputs ---------------------------------------------------------
+    def _trajectory(self, context, fsm: FsmState):
+        traj = fsm_steps.reference_trajectory(fsm, lambda: self._catch_plan.Eval(context))
+        return context.get_abstract_state(self._approach).get_value().value if traj is None else traj
+
     def _reference(self, context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         fsm = context.get_abstract_state(self._fsm).get_value()
-        traj = fsm_steps.reference_trajectory(fsm, lambda: self._catch_plan.Eval(context))
+        traj = self._trajectory(context, fsm)
         t = context.get_time()
         # The simulator sets the same time again between a step's stages and
         # the plant's discrete updates, which empties Drake's cache of this
@@ -158,7 +170,7 @@ class MotionPlanner(LeafSystem):
     def _calc_reference(self, context, output):
         # Kept whole, like `_reference`'s answers: the vector is a function of the FSM, the trajectory and the time.
         fsm = context.get_abstract_state(self._fsm).get_value()
-        traj = fsm_steps.reference_trajectory(fsm, lambda: self._catch_plan.Eval(context))
+        traj = self._trajectory(context, fsm)
         key = (id(fsm), id(traj), context.get_time())
         hit = self._recent_vectors.get(key)
         if hit is not None and hit[0] is fsm and hit[1] is traj:
@@ -176,6 +188,22 @@ class MotionPlanner(LeafSystem):
 
     def fsm(self, context) -> FsmState:
         return context.get_abstract_state(self._fsm).get_value()
+
+
+class _Held:
+    """A trajectory in the abstract state, never copied: it is immutable, and Drake clones the
+    abstract state before every unrestricted update (a deep copy each step would cost)."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value):
+        self.value = value
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def __copy__(self):
+        return self
 
 
 class _PortObservations:

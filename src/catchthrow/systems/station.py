@@ -22,6 +22,7 @@ returns a `Station` with the handles the rest of the diagram needs.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -60,6 +61,17 @@ class Station:
     wsg: ModelInstanceIndex
     ball: ModelInstanceIndex
     ball_contact: BallContact | None = None  # dynamic fidelity: the calibrated ball contact
+    # A stream's further balls (sim/stream.py): the same ball, one model each; `ball` is the first.
+    extra_balls: tuple[ModelInstanceIndex, ...] = ()
+
+    @property
+    def balls(self) -> tuple[ModelInstanceIndex, ...]:
+        """Every ball's model instance, the first (`ball`) first."""
+        return (self.ball, *self.extra_balls)
+
+    def for_ball(self, slot: int) -> "Station":
+        """The same station with ball `slot` as its `ball` (what a monitor of that ball watches)."""
+        return dataclasses.replace(self, ball=self.balls[slot])
 
     # Looked up once (the monitor asks for them at every step).
     @functools.cached_property
@@ -89,7 +101,8 @@ def _add_static_box(plant, name, size_m, center_m, rgba, collide=True, *, lossle
         plant.RegisterCollisionGeometry(body, X, shape, f"{name}_collision", CoulombFriction(0.8, 0.6))
 
 
-def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0) -> Station:
+def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0, balls: int = 1) -> Station:
+    """`balls`: how many (identical) balls the plant holds; more than one for a stream (sim/stream.py)."""
     dynamic = scenario.simulation.fidelity == "dynamic"
     b = scenario.ball
     ball_contact = None
@@ -109,6 +122,10 @@ def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0) -> Sta
     iiwa, wsg = parse_robot(plant, scenario.robot.base_height_m)
     d = None if ball_contact is None else ball_contact.dissipation_s_per_m
     ball = add_ball(plant, b.radius_m, b.mass_kg, b.restitution, dissipation_s_per_m=d)
+    extra_balls = tuple(
+        add_ball(plant, b.radius_m, b.mass_kg, b.restitution, dissipation_s_per_m=d, name_prefix=f"ball_{i + 1}")
+        for i in range(1, balls)
+    )
 
     # Floor (top face at z = 0), pedestal, and a flat target marker.
     _add_static_box(
@@ -157,10 +174,15 @@ def add_station(builder, scenario: Scenario, *, time_step_s: float = 0.0) -> Sta
     declaration = CollisionFilterDeclaration().ExcludeWithin(robot_geometries)
     if scenario.simulation.fidelity == "kinematic":
         # The ball rides kinematically; its contact with the robot is not simulated.
-        ball_geometries = GeometrySet(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(models.BALL_BODY, ball)))
+        ball_geometries = GeometrySet()
+        for instance in (ball, *extra_balls):
+            ball_geometries.Add(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(models.BALL_BODY, instance)))
         declaration.ExcludeBetween(robot_geometries, ball_geometries)
     scene_graph.collision_filter_manager().Apply(declaration)
-    return Station(plant=plant, scene_graph=scene_graph, iiwa=iiwa, wsg=wsg, ball=ball, ball_contact=ball_contact)
+    return Station(
+        plant=plant, scene_graph=scene_graph, iiwa=iiwa, wsg=wsg, ball=ball, ball_contact=ball_contact,
+        extra_balls=extra_balls,
+    )
 
 
 def finger_positions_for_width(width_m: float) -> np.ndarray:

@@ -46,8 +46,11 @@ def ball_contacts(results: ContactResults, ball_body_index):
 
 class FingerTactileSensor(LeafSystem):
     def __init__(self, *, ball_body_index, finger_body_indices, base_m, noise_std_m: float, step_s: float, seed):
+        """`ball_body_index`: the ball's body, or a stream's balls' bodies (the pads sense whichever
+        ball they both press: they cannot tell one ball from another)."""
         super().__init__()
-        self._ball = int(ball_body_index)
+        indices = ball_body_index if isinstance(ball_body_index, (tuple, list)) else (ball_body_index,)
+        self._balls = tuple(int(i) for i in indices)
         self._fingers = tuple(int(i) for i in finger_body_indices)
         self._base_m = np.asarray(base_m, float)
         self._noise_std_m = float(noise_std_m)
@@ -59,15 +62,22 @@ class FingerTactileSensor(LeafSystem):
         self.DeclareAbstractOutputPort("ball_in_hand", lambda: AbstractValue.Make(None), self._calc)
 
     def pressed_points_W(self, results: ContactResults) -> list[np.ndarray | None]:
-        """Each finger pad's force-weighted contact point with the ball (world frame), or None."""
-        sums = {f: [np.zeros(3), 0.0] for f in self._fingers}
-        for finger, info in ball_contacts(results, self._ball):
-            if finger not in sums:
-                continue
-            f = float(np.linalg.norm(info.contact_force()))
-            sums[finger][0] += f * np.asarray(info.contact_point())
-            sums[finger][1] += f
-        return [s / w if w > 0 else None for s, w in sums.values()]
+        """Each finger pad's force-weighted contact point with the ball (world frame), or None.
+        With several balls: those of the first ball both pads press (else of the first ball)."""
+        first = None
+        for ball in self._balls:
+            sums = {f: [np.zeros(3), 0.0] for f in self._fingers}
+            for finger, info in ball_contacts(results, ball):
+                if finger not in sums:
+                    continue
+                f = float(np.linalg.norm(info.contact_force()))
+                sums[finger][0] += f * np.asarray(info.contact_point())
+                sums[finger][1] += f
+            points = [s / w if w > 0 else None for s, w in sums.values()]
+            if all(p is not None for p in points):
+                return points
+            first = points if first is None else first
+        return first
 
     def _calc(self, context, output):
         points = self.pressed_points_W(self._contacts.Eval(context))

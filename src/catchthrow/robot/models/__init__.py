@@ -91,15 +91,20 @@ def parse_robot(plant, base_height_m: float, *, with_gripper: bool = True):
     return iiwa, wsg
 
 
-def add_ball(plant, radius_m: float, mass_kg: float, restitution: float, *, dissipation_s_per_m: float | None = None):
+def add_ball(
+    plant, radius_m: float, mass_kg: float, restitution: float, *, dissipation_s_per_m: float | None = None,
+    name_prefix: str = "",
+):
     """The free ball body, generated for these values (a scenario's `ball`
     section), added to `plant`; returns its model instance.
     `dissipation_s_per_m` overrides the continuous-plant Hunt–Crossley d
-    (a discrete plant's is calibrated to its time step, `robot.ball_contact`)."""
+    (a discrete plant's is calibrated to its time step, `robot.ball_contact`).
+    `name_prefix`: scopes the model's name (a stream's further balls:
+    `ball_2::ball`), its body keeps the name BALL_BODY."""
     from pydrake.multibody.parsing import Parser
 
     sdf = ball.ball_sdf(radius_m, mass_kg, restitution, dissipation_s_per_m=dissipation_s_per_m)
-    (instance,) = Parser(plant).AddModelsFromString(sdf, "sdf")
+    (instance,) = Parser(plant, name_prefix).AddModelsFromString(sdf, "sdf")
     return instance
 
 
