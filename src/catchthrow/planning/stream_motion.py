@@ -24,6 +24,8 @@ import numpy as np
 
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.planning.hermite import CubicHermiteTrajectory
+from catchthrow.planning.landing_correction import throw_frame
+from catchthrow.planning.throw_planner import ThrowPlanner
 from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
 
 RETURN_MOTIONS = ("direct", "ready")
@@ -79,3 +81,48 @@ def approach_motion(
     qs.append(q_ready)
     qds.append(np.zeros(7))
     return CubicHermiteTrajectory(times, qs, qds)
+
+
+def bin_target_m(base_m, target_m, apart_m: float, ball: int) -> np.ndarray:
+    """Where ball `ball` goes when balls are sorted into two bins `apart_m`
+    apart, across the line from the base to `target_m` and centred on it,
+    in turn (ball 0 to the left bin, seen from the base); `target_m` itself
+    when `apart_m` is 0."""
+    target = np.asarray(target_m, float)
+    if not apart_m:
+        return target
+    across = throw_frame(np.asarray(base_m, float), target)[1]
+    side = 1.0 if ball % 2 == 0 else -1.0
+    return target + np.array([*(side * apart_m / 2 * across), 0.0])
+
+
+class ThrowPlannerByBall(ThrowPlanner):
+    """One throw planner per target, the one in force chosen per ball
+    (`select`): a stream that sorts its balls. Each planner is built for its
+    target before the stream (a run-time target: planning/retarget.py)."""
+
+    def __init__(self, planners):
+        self._planners = list(planners)
+        self._ratios = [p.speed_ratio() for p in self._planners]
+        self.current = 0
+
+    def select(self, i: int) -> None:
+        self.current = int(i) % len(self._planners)
+
+    def plan(self, t_c_s, q_c, qd_c, qdd_c):
+        return self._planners[self.current].plan(t_c_s, q_c, qd_c, qdd_c)
+
+    def speed_ratio(self):
+        if any(r is None for r in self._ratios):
+            return None
+        return lambda q_c, qd_c: self._ratios[self.current](q_c, qd_c)
+
+    def warm_up(self) -> None:
+        for p in self._planners:
+            p.warm_up()
+
+    def prepare(self, q_i, qd_i) -> None:
+        self._planners[self.current].prepare(q_i, qd_i)
+
+    def fallback(self, t_s, q, qd, qdd):
+        return self._planners[self.current].fallback(t_s, q, qd, qdd)

@@ -26,7 +26,8 @@ import numpy as np
 from catchthrow.config import Scenario, with_overrides
 from catchthrow.files import atomic_write
 from catchthrow.perception.landing_sensor import LandingSensor
-from catchthrow.planning.landing_correction import LandingCorrection, Observation, throw_frame
+from catchthrow.planning.landing_correction import LandingCorrection, Observation
+from catchthrow.planning.stream_motion import bin_target_m
 from catchthrow.runner.jsonl import record_line
 from catchthrow.runner.rundir import RunDir, RunDirError
 
@@ -79,12 +80,7 @@ def aimed_at(scenario: Scenario, aim_m) -> Scenario:
 
 def ball_target_m(scenario: Scenario, settings: LearningSettings, ball: int) -> np.ndarray:
     """Where ball `ball` is thrown to: the scenario's target, or its bin when sorting."""
-    target = np.asarray(scenario.target_position_m(), float)
-    if not settings.sort_apart_m:
-        return target
-    across = throw_frame(scenario.base_position_m(), target)[1]
-    side = 1.0 if ball % 2 == 0 else -1.0
-    return target + np.array([*(side * settings.sort_apart_m / 2 * across), 0.0])
+    return bin_target_m(scenario.base_position_m(), scenario.target_position_m(), settings.sort_apart_m, ball)
 
 
 def run_learning(scenario: Scenario, settings: LearningSettings, out_dir, *, progress=None) -> RunDir:

@@ -21,6 +21,8 @@ def add_stream_parser(sub, *, scenario_flags, seed, scenario_of, output_path, ba
     p.add_argument("--interval_s", type=float, default=1.2, help="launch interval Δ (default 1.2 s)")
     p.add_argument("--return_motion", choices=RETURN_MOTIONS, default="direct",
                    help="direct: plan the next catch from the moving arm; ready: from rest at the ready posture")
+    p.add_argument("--sort_apart_m", type=float, default=0.0,
+                   help="throw to two bins this far apart in turn, across the target line (default 0: one target)")
     p.add_argument("--seed", type=seed, default=300, help="the first ball's seed (ball k: seed + k; default 300)")
     p.add_argument("--out", required=True, help="run directory (trials.jsonl, stream.json, stream_summary.json)")
 
@@ -33,7 +35,7 @@ def add_stream_parser(sub, *, scenario_flags, seed, scenario_of, output_path, ba
             perception={"mode": args.perception},
         )
         settings = StreamSettings(balls=args.balls, interval_s=args.interval_s, return_motion=args.return_motion,
-                                  first_seed=args.seed)
+                                  first_seed=args.seed, sort_apart_m=args.sort_apart_m)
         try:
             settings.validate(prefix="--")
             out = output_path("--out", args.out, directory=True)

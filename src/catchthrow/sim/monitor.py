@@ -187,6 +187,9 @@ class SimulationMonitor:
             handles.torque_log.FindMutableLog(simulator.get_mutable_context()).Clear()
         self._t_prev_s: float | None = None
         self._t_launch_call_s: float | None = None  # the first call's time: before any step
+        # A stream's ball: the torque audit within this stretch of the simulator's clock alone (the
+        # time the controller was on this ball; None: every call).
+        self.arm_window_s: tuple[float, float] | None = None
 
     def trace(self) -> dict:
         t, x = np.asarray(self._t_s), np.asarray(self._x)
@@ -366,17 +369,21 @@ class SimulationMonitor:
         block then cut it to the limit), in all and between t_c and t_r. The demand is the diagram's log
         of it (the value the monitor's context holds at each call, evaluated in C++ at the step's end)."""
         peak, saturated_s, saturated_in_throw_s = np.zeros(7), 0.0, 0.0
-        if self._audit_calls:
+        calls = self._audit_calls
+        if self.arm_window_s is not None:
+            lo, hi = self.arm_window_s
+            calls = [c for c in calls if lo - 1e-9 <= c[0] <= hi + 1e-9]
+        if calls:
             log = self._h.torque_log.FindLog(self._sim.get_context())
             times, tau = log.sample_times(), log.data()
-            t_calls = np.array([call[0] for call in self._audit_calls])
+            t_calls = np.array([call[0] for call in calls])
             # The latest sample at each call's time: the state the call saw.
             i = np.searchsorted(times, t_calls, side="right") - 1
             if np.any(i < 0) or np.any(np.abs(times[i] - t_calls) > 1e-12):
                 raise RuntimeError("the torque log has no sample at a monitored step")
             ratio = np.abs(tau[:, i]).T / TORQUE_LIMIT_NM
             peak = np.max(ratio, axis=0)
-            for (_, dt, in_throw), over in zip(self._audit_calls, np.any(ratio > 1.0, axis=1), strict=True):
+            for (_, dt, in_throw), over in zip(calls, np.any(ratio > 1.0, axis=1), strict=True):
                 if over:  # summed in step order, as the steps come
                     saturated_s += dt
                     if in_throw:

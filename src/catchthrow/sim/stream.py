@@ -39,14 +39,21 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 
-from catchthrow.config import Scenario
+from catchthrow.config import Scenario, with_overrides
 from catchthrow.config.launcher import Launch, draw_launch
 from catchthrow.flight.aerodynamics import BallAerodynamics
 from catchthrow.planning import fsm as fsm_steps
 from catchthrow.planning.catch_selection import SelectorState
 from catchthrow.planning.design import load_design
 from catchthrow.planning.fsm import FsmState
-from catchthrow.planning.stream_motion import RETURN_MOTIONS, approach_motion, done_with_ball
+from catchthrow.planning.stream_motion import (
+    RETURN_MOTIONS,
+    ThrowPlannerByBall,
+    approach_motion,
+    bin_target_m,
+    done_with_ball,
+)
+from catchthrow.planning.throw_planner import ScenarioThrowPlanner
 from catchthrow.records import TrialRecord
 from catchthrow.sim.diagram import build_diagram
 from catchthrow.sim.monitor import SimulationMonitor
@@ -58,6 +65,7 @@ __all__ = ["StreamError", "StreamResult", "StreamSettings", "ball_slots", "run_s
 _PARKED_X_M, _PARKED_Y0_M, _PARKED_DY_M = -2.5, -1.0, 0.25
 _BALLS_RANGE = (1, 500)
 _INTERVAL_RANGE_S = (0.3, 10.0)
+_SORT_APART_RANGE_M = (0.0, 2.0)
 
 
 class StreamError(ValueError):
@@ -66,12 +74,15 @@ class StreamError(ValueError):
 
 @dataclass(frozen=True)
 class StreamSettings:
-    """A stream: `balls` launches `interval_s` apart, the first with seed `first_seed` (ball k: first_seed + k)."""
+    """A stream: `balls` launches `interval_s` apart, the first with seed `first_seed` (ball k: first_seed + k).
+    `sort_apart_m` > 0: the balls are thrown in turn to two bins this far apart, across the line from
+    the base to the scenario's target and centred on it (each judged at its own bin)."""
 
     balls: int = 10
     interval_s: float = 1.2
     return_motion: str = "direct"
     first_seed: int = 300
+    sort_apart_m: float = 0.0
 
     def validate(self, prefix: str = "stream.") -> StreamSettings:
         """Self, or StreamError naming the first setting out of range (`prefix`: "--" for the flags)."""
@@ -83,6 +94,9 @@ class StreamSettings:
             raise StreamError(f"{prefix}interval_s = {self.interval_s!r}: out of range (allowed: {lo:g} to {hi:g} s)")
         if self.return_motion not in RETURN_MOTIONS:
             raise StreamError(f"{prefix}return_motion = {self.return_motion!r}: allowed: {', '.join(RETURN_MOTIONS)}")
+        lo, hi = _SORT_APART_RANGE_M
+        if not (isinstance(self.sort_apart_m, (int, float)) and lo <= self.sort_apart_m <= hi):
+            raise StreamError(f"{prefix}sort_apart_m = {self.sort_apart_m!r}: out of range (allowed: {lo:g} to {hi:g} m)")
         if not (isinstance(self.first_seed, int) and 0 <= self.first_seed < 2**31 - self.balls):
             raise StreamError(f"{prefix}seed = {self.first_seed!r}: out of range (allowed: 0 to 2**31-1 for every ball)")
         return self
@@ -125,6 +139,8 @@ class _Ball:
     t_launch_s: float
     monitor: SimulationMonitor
     watching: bool = True
+    t_on_s: float | None = None  # when the controller took this ball on (its launch, or the move from the last)
+    t_off_s: float | None = None  # when it left it for the next
     final_fsm: FsmState | None = None  # the FSM the controller left this ball with
     perception: object = None  # what perception saw of it, taken when the controller left it
 
@@ -133,9 +149,10 @@ class _StreamDriver:
     """The simulator's monitor for the whole stream: each ball's monitor,
     the launches and the controller's moves from ball to ball."""
 
-    def __init__(self, simulator, handles, scenario: Scenario, settings: StreamSettings, design):
+    def __init__(self, simulator, handles, scenario: Scenario, settings: StreamSettings, design, throw_planner=None):
         self._sim, self._h, self._s, self._settings = simulator, handles, scenario, settings
         self._design = design
+        self._throw_planner = throw_planner  # a sorting stream's: one target per ball
         self._slots = len(handles.station.balls)
         dt = scenario.simulation.time_step_s
         self.launch_times_s = [round(k * settings.interval_s / dt) * dt for k in range(settings.balls)]
@@ -165,6 +182,8 @@ class _StreamDriver:
             self._sim, handles, self._s, fsm_of=lambda r, k=k: self._fsm_of(r, k), clear_torque_log=False
         )
         ball = _Ball(k, seed, slot, launch, self.launch_times_s[k], monitor)
+        if k == 0:
+            ball.t_on_s = ball.t_launch_s
         self.balls.append(ball)
         return ball
 
@@ -184,13 +203,16 @@ class _StreamDriver:
         planner_ctx = planner.GetMyMutableContextFromRoot(root)
         fsm = planner.fsm(planner_ctx)
         left = self.balls[self.current]
-        left.final_fsm = fsm
+        left.final_fsm, left.t_off_s = fsm, t
         left.perception = perception_metrics(self._s, h, root, fsm, left.launch, t_launch_s=left.t_launch_s)
         current = planner._trajectory(planner_ctx, fsm)
         q, qd, _ = fsm_steps.reference(current, t, self._design.q_ready_rad)
         approach = approach_motion(t, q, qd, current, self._design.q_ready_rad, self._speed_fraction)
         self.current += 1
         nxt = self.balls[self.current]
+        nxt.t_on_s = t
+        if self._throw_planner is not None:
+            self._throw_planner.select(nxt.index)
         for system in (planner, h.selector, h.predictor, *h.seeded):
             system.SetDefaultContext(system.GetMyMutableContextFromRoot(root))
         for system in h.seeded:
@@ -236,6 +258,8 @@ class _StreamDriver:
     def close(self, root) -> None:
         """The last ball's FSM and perception, as the controller has them at the end."""
         last = self.balls[self.current]
+        if last.t_off_s is None:
+            last.t_off_s = root.get_time()
         if last.final_fsm is None:
             planner = self._h.planner
             last.final_fsm = planner.fsm(planner.GetMyContextFromRoot(root))
@@ -250,7 +274,18 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
     check_scenario(scenario)
     wall0 = time.perf_counter()
     design = load_design(scenario)
-    handles = build_diagram(scenario, design, settings.first_seed, ball_slots=ball_slots(scenario, settings))
+    judged = [scenario, scenario]  # each ball's scenario, its own bin's target (ball k: judged[k % 2])
+    throw_planner = None
+    if settings.sort_apart_m:
+        judged = [
+            with_overrides(scenario, target={"throw_to_m": [float(v) for v in bin_target_m(
+                scenario.base_position_m(), scenario.target_position_m(), settings.sort_apart_m, k)]})
+            for k in range(2)
+        ]
+        throw_planner = ThrowPlannerByBall([ScenarioThrowPlanner(j, design) for j in judged])
+    handles = build_diagram(
+        scenario, design, settings.first_seed, ball_slots=ball_slots(scenario, settings), throw_planner=throw_planner
+    )
     simulator = Simulator(handles.diagram)
     simulator.set_target_realtime_rate(0.0)
     root = simulator.get_mutable_context()
@@ -266,7 +301,7 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
         p = [_PARKED_X_M, _PARKED_Y0_M + _PARKED_DY_M * i, scenario.ball.radius_m]
         plant.SetFreeBodyPose(ctx, plant.GetBodyByName("ball", instance), RigidTransform(p))
     ResetIntegratorFromFlags(simulator, "runge_kutta2", scenario.simulation.time_step_s)
-    driver = _StreamDriver(simulator, handles, scenario, settings, design)
+    driver = _StreamDriver(simulator, handles, scenario, settings, design, throw_planner)
     driver.launch_next(root)  # ball 0 at t = 0, before the first step, as a single trial's
     simulator.set_monitor(driver)
     t_end = driver.launch_times_s[-1] + scenario.simulation.max_time_s + 1.0
@@ -287,15 +322,27 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
         fsm = ball.final_fsm if ball.final_fsm is not None else FsmState()
         handles_k = dataclasses.replace(handles, station=station.for_ball(ball.slot))
         record, trace = monitored_record(
-            scenario, ball.seed, ball.launch, fsm, ball.monitor, handles_k, root, error=None,
-            perception=ball.perception,
+            judged[ball.index % 2], ball.seed, ball.launch, fsm, ball.monitor, handles_k, root, error=None,
+            perception=ball.perception, arm_window_s=_arm_window(ball),
         )
         record, trace = in_ball_time(record, trace, ball.t_launch_s)
-        record = dataclasses.replace(
-            record, extras={"stream_ball": ball.index, "stream_t_launch_s": ball.t_launch_s, "stream_slot": ball.slot}
-        )
+        on_s, off_s = _arm_window(ball)
+        record = dataclasses.replace(record, extras={
+            "stream_ball": ball.index, "stream_t_launch_s": ball.t_launch_s, "stream_slot": ball.slot,
+            # When the controller took this ball on and left it, in the ball's time: the arm's metrics are from then.
+            "stream_controller_on_s": [on_s - ball.t_launch_s, off_s - ball.t_launch_s],
+        })
         results.append(TrialResult(trial=record, trace=trace))
     return StreamResult(results, driver.launch_times_s, time.perf_counter() - wall0)
+
+
+def _arm_window(ball: _Ball) -> tuple[float, float]:
+    """The stretch of the stream's clock the controller spent on this ball
+    (none at all: an empty stretch at its launch)."""
+    if ball.t_on_s is None:
+        return (ball.t_launch_s, ball.t_launch_s - 1.0)
+    t_off = ball.t_off_s if ball.t_off_s is not None else float("inf")
+    return (ball.t_on_s, t_off)
 
 
 def in_ball_time(record: TrialRecord, trace: dict, t0_s: float) -> tuple[TrialRecord, dict]:

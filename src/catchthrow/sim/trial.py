@@ -149,19 +149,29 @@ def run_trial(
 
 def monitored_record(
     scenario: Scenario, seed: int, launch: Launch, fsm: FsmState, monitor: SimulationMonitor, handles, root_context,
-    *, error: str | None, perception: PerceptionRecord | None = None,
+    *, error: str | None, perception: PerceptionRecord | None = None, arm_window_s: tuple[float, float] | None = None,
 ) -> tuple[TrialRecord, dict]:
     """(the record, the trace) of a trial `monitor` watched to its end, with
     the planner's final `fsm`: γ and the torque audit on the control plant,
     and what perception saw (`perception_metrics`, unless given). The
-    in-process trial's, the hardware station's and a stream's ball's."""
+    in-process trial's, the hardware station's and a stream's ball's.
+    `arm_window_s` (a stream's ball, on the monitor's clock): the arm's
+    metrics (speeds, accelerations, γ, the torque audit) from the trace
+    within it alone, the time the controller was on this ball; the trace
+    returned is the whole of the ball's."""
     trace = monitor.trace()
     trace["base_height_m"] = np.array(scenario.robot.base_height_m)
+    arm_trace = trace
+    if arm_window_s is not None:
+        monitor.arm_window_s = arm_window_s
+        t = trace["t_s"]
+        rows = (t >= arm_window_s[0] - 1e-9) & (t <= arm_window_s[1] + 1e-9)
+        arm_trace = {k: (v[rows] if np.ndim(v) and len(v) == len(t) else v) for k, v in trace.items()}
     outcome = monitor.outcome()
     t_r_s = None if outcome.release is None else outcome.release.t_s
-    gamma, max_torque_ratio = (None, None) if fsm.throw is None else throw_dynamics(scenario, fsm.throw, trace, t_r_s)
+    gamma, max_torque_ratio = (None, None) if fsm.throw is None else throw_dynamics(scenario, fsm.throw, arm_trace, t_r_s)
     record = simulated_record(
-        scenario, seed, launch, fsm, outcome, trace,
+        scenario, seed, launch, fsm, outcome, arm_trace,
         error=error, gamma=gamma, max_torque_ratio=max_torque_ratio,
         perception=perception if perception is not None else perception_metrics(scenario, handles, root_context, fsm, launch),
     )
