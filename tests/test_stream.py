@@ -146,8 +146,6 @@ def test_a_slot_is_not_fired_again_before_its_last_ball_could_have_ended():
 def test_a_stream_refuses_what_it_cannot_run():
     with pytest.raises(StreamError, match="kinematic"):
         check_scenario(load_scenario(scenario_text="simulation: {fidelity: kinematic}\nperception: {mode: ground_truth}"))
-    with pytest.raises(StreamError, match="perception.mode = camera"):
-        check_scenario(load_scenario(scenario_text="simulation: {fidelity: dynamic}\nperception: {mode: camera}"))
     with pytest.raises(StreamError, match="drag"):
         check_scenario(load_scenario(scenario_text=DYNAMIC_GT + "\nflight: {drag: true}"))
 
@@ -166,3 +164,77 @@ def test_bad_stream_flags_are_one_line_exit_2_and_nothing_written(tmp_path, caps
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and says in err
     assert not out.exists()
+
+
+# --- several balls in the camera's view ------------------------------------------
+
+def _thrown(t_release_s=1.0):
+    from catchthrow.perception.ball_association import ThrownBall
+
+    p_r, v_r = np.array([0.5, 0.0, 1.2]), np.array([1.5, 0.0, 1.0])
+    # lands on the floor plane z = 0.02 after tof (eq. 11), at 5 m/s down-ish
+    from catchthrow.flight import ballistics
+
+    p_land, tof = ballistics.landing(p_r, v_r, 0.02)
+    return ThrownBall(t_release_s, p_r, v_r, t_release_s + tof, p_land, ballistics.velocity_at(v_r, tof), 0.7)
+
+
+def test_the_balls_in_one_frame_are_split_one_cluster_each():
+    from catchthrow.perception.ball_association import split_balls
+
+    rng = np.random.default_rng(0)
+    r = 0.02
+    centres = [np.array([0.5, 0.0, 1.0]), np.array([2.0, 0.5, 1.2]), np.array([0.6, 0.1, 1.05])]  # 2 close to 1
+    pts = np.hstack([c[:, None] + rng.normal(0, r / 2, (3, 40)) for c in centres])
+    clusters = split_balls(pts, r)
+    assert sorted(c.shape[1] for c in clusters) == [40, 40, 40]
+
+
+def test_a_detection_the_controller_can_explain_is_not_a_new_ball():
+    from catchthrow.flight.gravity import GRAVITY_MPS2
+    from catchthrow.perception.ball_association import excluded
+
+    ball = _thrown()
+    kw = {"radius_m": 0.02, "gravity_mps2": GRAVITY_MPS2}
+    hand = np.array([0.4, 0.0, 1.0])
+    assert excluded(hand + [0.05, 0, 0], 0.5, hand_m=hand, thrown=(), **kw)  # the ball in the hand
+    assert not excluded(hand + [0.5, 0, 0], 0.5, hand_m=hand, thrown=(), **kw)
+    assert excluded([2.0, 0.0, 0.02], 0.5, hand_m=None, thrown=(), **kw)  # on the floor
+    t = 1.2
+    assert excluded(ball.position_m(t, GRAVITY_MPS2) + [0.1, 0, 0], t, hand_m=None, thrown=(ball,), **kw)  # thrown
+    assert not excluded(ball.position_m(t, GRAVITY_MPS2) + [0, 0, 0.5], t, hand_m=None, thrown=(ball,), **kw)
+    # after the landing: bounced on, low, but not a ball high above the landing point
+    later = ball.t_landing_s + 0.3
+    bounced = ball.p_landing_m + [0.8 * ball.v_landing_mps[0] * 0.3, 0.0, 0.25]
+    assert excluded(bounced, later, hand_m=None, thrown=(ball,), **kw)
+    assert not excluded(ball.p_landing_m + [0.0, 0.0, 1.0], later, hand_m=None, thrown=(ball,), **kw)
+
+
+def test_a_track_keeps_its_own_ball_and_a_new_track_takes_the_far_one():
+    from catchthrow.perception.ball_association import expected_position_m, pick_detection
+
+    hand = np.zeros(3)
+    near, far = np.array([0.5, 0, 1]), np.array([3.0, 0, 1])
+    assert pick_detection([near, far], 0.0, expected_m=None, hand_m=hand) == 1
+    measurements = ((0.0, np.array([3.0, 0, 1]), 1e-3), (0.033, np.array([2.8, 0, 1.05]), 1e-3))
+    expected = expected_position_m(measurements, None, 0.066)
+    assert np.allclose(expected, [2.6, 0, 1.1])
+    assert pick_detection([near, np.array([2.62, 0, 1.1])], 0.066, expected_m=expected, hand_m=hand) == 1
+    assert pick_detection([near], 0.066, expected_m=expected, hand_m=hand) is None  # gated: another ball
+
+
+@pytest.mark.slow
+def test_a_camera_stream_tracks_each_ball_from_its_own_launch(tmp_path):
+    """Three balls 1.0 s apart under the camera: the thrown ball, the held one
+    and the landed ones are in view while the next comes; each ball's track
+    starts at its own launch (not before: another ball) and predicts its
+    intercept within a centimetre."""
+    scenario = load_scenario(scenario_text="simulation: {fidelity: dynamic}\nperception: {mode: camera}\n"
+                                           "throw: {planner: uct_online}")
+    run, _ = run_stream_into(scenario, StreamSettings(balls=3, interval_s=1.0), tmp_path / "run")
+    records = RunDir(run).trial_records()
+    assert sum(r.success for r in records) >= 2
+    for r in records:
+        pm = r.perception_metrics
+        assert pm.t_first_detection_s is not None and 0.0 <= pm.t_first_detection_s < 0.1
+        assert pm.intercept_prediction_error_m is not None and pm.intercept_prediction_error_m < 0.01

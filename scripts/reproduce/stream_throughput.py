@@ -1,7 +1,8 @@
 """The throughput sweep of docs/stream.md: streams of --balls balls on the
-default geometry (dynamic fidelity, ground truth), for each planner and
-launch interval, on the same launches (seeds 300…), then the table and
-figure.
+default geometry (dynamic fidelity, camera), for each planner and launch
+interval, on the same launches (seeds 300…), and at Δ = 1.0 s the same
+stream sorting into two bins 0.5 m apart and with ground truth; then the
+table and figure.
 
     python scripts/reproduce/stream_throughput.py --out runs/stream_sweep [--balls 50] [--workers 2]
 
@@ -16,22 +17,26 @@ from pathlib import Path
 
 INTERVALS_S = (0.8, 0.9, 1.0, 1.2, 1.5)
 SERIES = (("uct", "direct"), ("uct_online", "direct"), ("sequential", "direct"), ("uct_online", "ready"))
+# (planner, return motion, Δ, perception, sort_apart_m) beside the series.
+EXTRA_CELLS = (("uct_online", "direct", 1.0, "camera", 0.5), ("uct_online", "direct", 1.0, "ground_truth", 0.0))
 
 
 def _no_setup() -> None:
     pass
 
 
-def _cell(planner: str, return_motion: str, interval_s: float, balls: int, out_dir: str) -> str:
+def _cell(planner: str, return_motion: str, interval_s: float, perception: str, sort_apart_m: float, balls: int,
+          out_dir: str) -> str:
     from catchthrow.config import load_scenario, with_overrides
     from catchthrow.runner.stream_run import run_stream_into
     from catchthrow.sim.stream import StreamSettings
 
     scenario = with_overrides(
         load_scenario(scenario_name="default"),
-        throw={"planner": planner}, simulation={"fidelity": "dynamic"}, perception={"mode": "ground_truth"},
+        throw={"planner": planner}, simulation={"fidelity": "dynamic"}, perception={"mode": perception},
     )
-    settings = StreamSettings(balls=balls, interval_s=interval_s, return_motion=return_motion, first_seed=300)
+    settings = StreamSettings(balls=balls, interval_s=interval_s, return_motion=return_motion, first_seed=300,
+                              sort_apart_m=sort_apart_m)
     run_stream_into(scenario, settings, out_dir)
     return out_dir
 
@@ -45,14 +50,16 @@ def main() -> int:
     ap.add_argument("--docs", default="docs", help="where stream.md's table and figure go (default docs/)")
     args = ap.parse_args()
     out = Path(args.out)
+    specs = [(planner, motion, dt, "camera", 0.0) for planner, motion in SERIES for dt in INTERVALS_S]
+    specs += list(EXTRA_CELLS)
     cells = {
-        (planner, motion, dt): out / "cells" / f"{planner}_{motion}_{dt:g}s"
-        for planner, motion in SERIES for dt in INTERVALS_S
+        spec: out / "cells" / (f"{spec[0]}_{spec[1]}_{spec[2]:g}s_{spec[3]}" + (f"_sort{spec[4]:g}m" if spec[4] else ""))
+        for spec in specs
     }
     if not args.report_only:
         from catchthrow.runner.pool import WorkerPool
 
-        todo = [(p, m, dt, args.balls, str(d)) for (p, m, dt), d in cells.items() if not (d / "stream_summary.json").exists()]
+        todo = [(*spec, args.balls, str(d)) for spec, d in cells.items() if not (d / "stream_summary.json").exists()]
         pool = WorkerPool(max(1, args.workers), _no_setup)
         try:
             for done in [pool.submit(_cell, *job) for job in todo]:
@@ -67,7 +74,7 @@ def main() -> int:
     docs = Path(args.docs)
     (docs / "stream").mkdir(parents=True, exist_ok=True)
     png = draw_throughput(summaries, docs / "stream" / "throughput.png",
-                          title=f"default geometry, dynamic, ground truth, {args.balls} balls per stream")
+                          title=f"default geometry, dynamic, camera, {args.balls} balls per stream")
     (docs / "stream" / "throughput.md").write_text(throughput_table(summaries))
     print(f"wrote {png} and {docs / 'stream' / 'throughput.md'}")
     return 0

@@ -18,7 +18,12 @@ def read_summaries(run_dirs) -> list[dict]:
 
 
 def _series_label(s: dict) -> str:
-    return s["planner"] if s["return_motion"] == "direct" else f"{s['planner']} (stop at ready)"
+    label = s["planner"] if s["return_motion"] == "direct" else f"{s['planner']} (stop at ready)"
+    if s.get("sort_apart_m"):
+        label += f", two bins {s['sort_apart_m']:g} m apart"
+    if s.get("perception", "camera") != "camera":
+        label += f", {s['perception'].replace('_', ' ')}"
+    return label
 
 
 def throughput_table(summaries: list[dict]) -> str:

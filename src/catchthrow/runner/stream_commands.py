@@ -15,8 +15,8 @@ def add_stream_parser(sub, *, scenario_flags, seed, scenario_of, output_path, ba
     p = sub.add_parser("stream", help="balls launched --interval_s apart, caught and thrown without a reset")
     scenario_flags(p)
     p.add_argument("--planner", choices=["uct", "uct_library", "uct_online", "sequential"], default=None)
-    p.add_argument("--perception", choices=["ground_truth", "mocap"], default="ground_truth",
-                   help="what sees the balls (default ground_truth; the camera's tracker follows one ball)")
+    p.add_argument("--perception", choices=["camera", "ground_truth", "mocap"], default=None,
+                   help="what sees the balls (default: the scenario's)")
     p.add_argument("--balls", type=int, default=10, help="how many balls (default 10)")
     p.add_argument("--interval_s", type=float, default=1.2, help="launch interval Δ (default 1.2 s)")
     p.add_argument("--return_motion", choices=RETURN_MOTIONS, default="direct",

@@ -124,21 +124,21 @@ def build_diagram(
     selector and the perception noise (the default of their `trial_seed`
     parameters: `CatchThrowDiagram.start_trial` sets another trial's). The
     throw at t_c is the scenario's planner's, or `throw_planner`'s.
-    `ball_slots` > 1: a stream's plant with that many balls, perception
-    reporting the one `ball_slot` selects (ground truth and mocap only; no
-    air forces)."""
+    `ball_slots` > 1: a stream's plant with that many balls; ground truth
+    and mocap report the one `ball_slot` selects, the camera's tracker tells
+    them apart itself (no air forces)."""
     if throw_planner is None:
         throw_planner = ScenarioThrowPlanner(scenario, design)
     air = BallAerodynamics.of_scenario(scenario)
-    if ball_slots > 1 and (scenario.perception.mode == "camera" or air.active):
-        raise ValueError("a diagram with several balls takes ground-truth or mocap perception and no air forces")
+    if ball_slots > 1 and air.active:
+        raise ValueError("a diagram with several balls flies them without air forces")
     builder = DiagramBuilder()
     station = add_station(builder, scenario, balls=ball_slots)
     plant = station.plant
     dt = scenario.simulation.time_step_s
     ball_slot = None
     ball_state = plant.get_state_output_port(station.ball)
-    if ball_slots > 1:
+    if ball_slots > 1 and scenario.perception.mode != "camera":
         ball_slot = builder.AddNamedSystem("ball_slot", BallSlotSelector(ball_slots))
         for i, instance in enumerate(station.balls):
             builder.Connect(plant.get_state_output_port(instance), ball_slot.GetInputPort(f"ball_state_{i}"))
@@ -166,9 +166,15 @@ def build_diagram(
                 camera_position_m=P.camera_position_m,
                 seed=(scenario.random_seed, trial_seed),
                 drag_per_m=predictor_drag_per_m,
+                stream=ball_slots > 1,
+                base_m=scenario.base_position_m(),
+                landing_z_m=float(scenario.landing_aim_m()[2]),
+                restitution=scenario.ball.restitution,
             ),
         )
         builder.Connect(camera.to_point_cloud.point_cloud_output_port(), predictor.GetInputPort("point_cloud"))
+        if ball_slots > 1:
+            builder.Connect(plant.get_state_output_port(station.iiwa), predictor.GetInputPort("iiwa_state"))
     elif P.mode == "mocap":
         predictor = builder.AddNamedSystem(
             "ball_trajectory_predictor",

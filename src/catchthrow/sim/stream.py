@@ -61,8 +61,10 @@ from catchthrow.sim.trial import TrialResult, monitored_record, perception_metri
 
 __all__ = ["StreamError", "StreamResult", "StreamSettings", "ball_slots", "run_stream"]
 
-# Where the balls lie before their first launch: on the floor behind the robot, out of every path.
-_PARKED_X_M, _PARKED_Y0_M, _PARKED_DY_M = -2.5, -1.0, 0.25
+# Where the balls lie before their first launch: on the floor behind the camera, a row of them.
+_PARKED_BEHIND_CAMERA_M, _PARKED_APART_M = 2.5, 0.25
+# The floor's top face (systems/station.py): x in [-5, 7], y in [-6, 6], less a margin.
+_FLOOR_XY_M = ((-4.8, 6.8), (-5.8, 5.8))
 _BALLS_RANGE = (1, 500)
 _INTERVAL_RANGE_S = (0.3, 10.0)
 _SORT_APART_RANGE_M = (0.0, 2.0)
@@ -105,14 +107,23 @@ class StreamSettings:
 def check_scenario(scenario: Scenario) -> None:
     """StreamError unless a stream can run the scenario: contact physics
     (the kinematic fidelity writes the arm's state from t_c, which a stream's
-    next catch cannot follow), one ball per report from perception (ground
-    truth or mocap: the camera's tracker follows one ball), no air forces."""
+    next catch cannot follow), no air forces."""
     if scenario.simulation.fidelity != "dynamic":
         raise StreamError("simulation.fidelity = kinematic: a stream runs the dynamic fidelity only")
-    if scenario.perception.mode not in ("ground_truth", "mocap"):
-        raise StreamError(f"perception.mode = {scenario.perception.mode}: a stream takes ground_truth or mocap")
     if BallAerodynamics.of_scenario(scenario).active:
         raise StreamError("flight.drag / flight.magnus: a stream flies its balls without air forces")
+
+
+def parked_m(scenario: Scenario, i: int) -> np.ndarray:
+    """Where ball slot i lies before its first launch: on the floor, behind
+    the camera (out of its view) and so out of every path; a row across."""
+    eye = np.asarray(scenario.perception.camera_position_m, float)
+    look = np.asarray(scenario.perception.camera_look_at_m, float) - eye
+    back = -look[:2] / max(np.linalg.norm(look[:2]), 1e-9)
+    side = np.array([-back[1], back[0]])
+    xy = eye[:2] + _PARKED_BEHIND_CAMERA_M * back + _PARKED_APART_M * i * side
+    xy = np.clip(xy, [_FLOOR_XY_M[0][0], _FLOOR_XY_M[1][0]], [_FLOOR_XY_M[0][1], _FLOOR_XY_M[1][1]])
+    return np.array([xy[0], xy[1], scenario.ball.radius_m])
 
 
 def ball_slots(scenario: Scenario, settings: StreamSettings) -> int:
@@ -213,8 +224,14 @@ class _StreamDriver:
         nxt.t_on_s = t
         if self._throw_planner is not None:
             self._throw_planner.select(nxt.index)
-        for system in (planner, h.selector, h.predictor, *h.seeded):
+        camera = self._s.perception.mode == "camera"
+        afresh = [planner, h.selector, *h.seeded, h.predictor]
+        for system in dict.fromkeys(afresh):  # each once
+            if camera and system is h.predictor:
+                continue  # the camera's tracker keeps what it has seen of the next ball (below)
             system.SetDefaultContext(system.GetMyMutableContextFromRoot(root))
+        if camera:
+            h.predictor.move_on(h.predictor.GetMyMutableContextFromRoot(root))
         for system in h.seeded:
             system.trial_seed.set(system.GetMyMutableContextFromRoot(root), nxt.seed)
         planner_ctx = planner.GetMyMutableContextFromRoot(root)
@@ -222,7 +239,8 @@ class _StreamDriver:
         not_before_s = t if self._settings.return_motion == "direct" else approach.end_time_s
         selector_ctx = h.selector.GetMyMutableContextFromRoot(root)
         h.selector.set_state(selector_ctx, SelectorState(start=approach, not_before_s=not_before_s))
-        h.ball_slot.set_slot(h.ball_slot.GetMyMutableContextFromRoot(root), nxt.slot)
+        if h.ball_slot is not None:
+            h.ball_slot.set_slot(h.ball_slot.GetMyMutableContextFromRoot(root), nxt.slot)
 
     def _controller_done(self, root, t: float) -> bool:
         """The controller's own decision to leave the current ball: its FSM is
@@ -298,8 +316,7 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
     half = scenario.gripper.preclose_width_m / 2
     plant.SetPositions(ctx, station.wsg, [half, half])
     for i, instance in enumerate(station.balls):
-        p = [_PARKED_X_M, _PARKED_Y0_M + _PARKED_DY_M * i, scenario.ball.radius_m]
-        plant.SetFreeBodyPose(ctx, plant.GetBodyByName("ball", instance), RigidTransform(p))
+        plant.SetFreeBodyPose(ctx, plant.GetBodyByName("ball", instance), RigidTransform(parked_m(scenario, i)))
     ResetIntegratorFromFlags(simulator, "runge_kutta2", scenario.simulation.time_step_s)
     driver = _StreamDriver(simulator, handles, scenario, settings, design, throw_planner)
     driver.launch_next(root)  # ball 0 at t = 0, before the first step, as a single trial's
