@@ -11,7 +11,13 @@ from catchthrow.cli import main
 from catchthrow.config import load_scenario
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.planning.hermite import CubicHermiteTrajectory
-from catchthrow.planning.stream_motion import RELEASE_CLEAR_S, approach_motion, done_with_ball, rest_to_rest_time_s
+from catchthrow.planning.stream_motion import (
+    CATCH_PATIENCE_S,
+    RELEASE_CLEAR_S,
+    approach_motion,
+    done_with_ball,
+    rest_to_rest_time_s,
+)
 from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
 from catchthrow.runner.rundir import RunDir
 from catchthrow.runner.stream_run import STREAM_SUMMARY_FILE, run_stream_into
@@ -134,6 +140,9 @@ def test_the_controller_leaves_a_ball_only_when_its_fsm_is_done_with_it():
     assert done_with_ball(released, 1.0 + RELEASE_CLEAR_S)
     assert done_with_ball(FsmState(mode=Mode.FAILED), 0.2)
     assert not done_with_ball(FsmState(mode=Mode.THROW, throw=Throw()), 5.0)
+    # a ball not caught CATCH_PATIENCE_S after the controller turned to it has gone by
+    assert not done_with_ball(FsmState(mode=Mode.PRE_GRASP), 2.0 + CATCH_PATIENCE_S - 0.001, 2.0)
+    assert done_with_ball(FsmState(mode=Mode.PRE_GRASP), 2.0 + CATCH_PATIENCE_S, 2.0)
 
 
 def test_a_slot_is_not_fired_again_before_its_last_ball_could_have_ended():
@@ -169,14 +178,10 @@ def test_bad_stream_flags_are_one_line_exit_2_and_nothing_written(tmp_path, caps
 # --- several balls in the camera's view ------------------------------------------
 
 def _thrown(t_release_s=1.0):
+    from catchthrow.flight.gravity import GRAVITY_MPS2
     from catchthrow.perception.ball_association import ThrownBall
 
-    p_r, v_r = np.array([0.5, 0.0, 1.2]), np.array([1.5, 0.0, 1.0])
-    # lands on the floor plane z = 0.02 after tof (eq. 11), at 5 m/s down-ish
-    from catchthrow.flight import ballistics
-
-    p_land, tof = ballistics.landing(p_r, v_r, 0.02)
-    return ThrownBall(t_release_s, p_r, v_r, t_release_s + tof, p_land, ballistics.velocity_at(v_r, tof), 0.7)
+    return ThrownBall.from_path(t_release_s, [0.5, 0.0, 1.2], [1.5, 0.0, 1.0], 0.02, 0.7, GRAVITY_MPS2)
 
 
 def test_the_balls_in_one_frame_are_split_one_cluster_each():

@@ -9,7 +9,8 @@ its own ball (`pick_detection`). It decides from what the controller
 knows, never from the simulator: where its hand is (the measured arm
 state), where it threw its recent balls (each release's planned state,
 eq. 10, flown by eq. 11, and where it bounces and rolls low after landing),
-and that a ball on the floor is out of play.
+where the balls it tracked and did not catch fly on (their last
+prediction, to the floor), and that a ball on the floor is out of play.
 Of what is left, the detection closest to where its own track says its
 ball is (predicted, or extrapolated from its last two measurements); a
 track that has nothing yet takes the detection farthest from the hand:
@@ -21,6 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from catchthrow.flight import ballistics
 
 # A detection this close to the grasp point is the ball in the hand.
 HAND_EXCLUSION_M = 0.12
@@ -51,6 +54,14 @@ class ThrownBall:
     p_landing_m: np.ndarray
     v_landing_mps: np.ndarray
     restitution: float
+
+    @classmethod
+    def from_path(cls, t0_s, p0_m, v0_mps, landing_z_m: float, restitution: float, gravity_mps2) -> ThrownBall:
+        """A ball on a ballistic path from (t0, p0, v0), landing on the plane z = landing_z_m."""
+        p0, v0 = np.asarray(p0_m, float), np.asarray(v0_mps, float)
+        p_land, tof = ballistics.landing(p0, v0, landing_z_m, gravity_mps2)
+        return cls(float(t0_s), p0, v0, float(t0_s) + tof, p_land, ballistics.velocity_at(v0, tof, gravity_mps2),
+                   float(restitution))
 
     def position_m(self, t_s: float, gravity_mps2: np.ndarray) -> np.ndarray:
         dt = t_s - self.t_release_s

@@ -33,15 +33,22 @@ RETURN_MOTIONS = ("direct", "ready")
 # ball, leaving the hand at several m/s, is tens of centimetres away, and no
 # motion of the arm's next catch can meet it in the fingers' region.
 RELEASE_CLEAR_S = 0.1
+# How long the controller waits for a ball it has taken on to be caught: a
+# catch comes within about 0.8 s of the launch; a ball not caught this long
+# after the controller turned to it has gone by (or was never seen).
+CATCH_PATIENCE_S = 1.5
 # The motion's knots are on the planner's millisecond.
 _KNOT_STEP_S = 1e-3
 
 
-def done_with_ball(fsm: FsmState, t_s: float) -> bool:
+def done_with_ball(fsm: FsmState, t_s: float, t_on_s: float = float("-inf")) -> bool:
     """Whether the controller may leave this ball for the next: it has
-    failed, or it was released at least RELEASE_CLEAR_S ago."""
+    failed, it was released at least RELEASE_CLEAR_S ago, or it has not been
+    caught CATCH_PATIENCE_S after the controller took it on at `t_on_s`."""
     if fsm.mode == Mode.FAILED:
         return True
+    if fsm.mode in (Mode.IDLE, Mode.PRE_GRASP):
+        return t_s >= t_on_s + CATCH_PATIENCE_S - 1e-9
     return fsm.mode == Mode.POST_RELEASE and t_s >= fsm.throw.t_release_s + RELEASE_CLEAR_S - 1e-9
 
 

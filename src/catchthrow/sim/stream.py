@@ -244,11 +244,11 @@ class _StreamDriver:
 
     def _controller_done(self, root, t: float) -> bool:
         """The controller's own decision to leave the current ball: its FSM is
-        done with it, or the ball's trial time is up (a ball it never saw)."""
+        done with it (`done_with_ball`: from the time it took the ball on)."""
         ball = self.balls[self.current]
         planner = self._h.planner
         fsm = planner.fsm(planner.GetMyContextFromRoot(root))
-        return done_with_ball(fsm, t) or t >= ball.t_launch_s + self._s.simulation.max_time_s - 1e-9
+        return done_with_ball(fsm, t, ball.t_on_s)
 
     # --- after every step ------------------------------------------------------
     def __call__(self, root):

@@ -35,7 +35,6 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from catchthrow import seeds
 from catchthrow.config import Perception
-from catchthrow.flight import ballistics
 from catchthrow.flight.gravity import GRAVITY_MPS2
 from catchthrow.perception import ball_association as association
 from catchthrow.perception import ball_estimation as perception
@@ -185,6 +184,8 @@ class CameraBallTracker(LeafSystem):
         x = self._iiwa_state.Eval(context)
         hand_m = kinematics.point_position(np.asarray(x[:7])) + self._base_m
         own = fsm.mode in (Mode.IDLE, Mode.PRE_GRASP)
+        if not own and s.next_track is None:  # the first frame past this ball: it flies on as last predicted
+            s = self._note_tracked(s)
         track = s if own else (s.next_track or TrackerState(next_frame=s.next_frame))
         wall0 = time.perf_counter()
         pts, track = self._ball_points(context, track)
@@ -215,17 +216,26 @@ class CameraBallTracker(LeafSystem):
             return s
         p_r = kinematics.point_position(throw.q_r_rad, throw.p_G_ball_m) + self._base_m
         v_r = kinematics.point_velocity(throw.q_r_rad, throw.qd_r_radps, throw.p_G_ball_m)
-        p_land, tof = ballistics.landing(p_r, v_r, self._landing_z_m)
-        v_land = ballistics.velocity_at(v_r, tof)
-        ball = association.ThrownBall(
-            throw.t_release_s, p_r, v_r, throw.t_release_s + tof, p_land, v_land, self._restitution
+        ball = association.ThrownBall.from_path(
+            throw.t_release_s, p_r, v_r, self._landing_z_m, self._restitution, GRAVITY_MPS2
         )
         return replace(s, thrown=s.thrown[-3:] + (ball,))  # the last few: older ones lie where they landed
+
+    def _note_tracked(self, s: TrackerState) -> TrackerState:
+        """Add this track's ball, as last predicted, to the balls to ignore: if it
+        was not caught it flies on past the hand (to the floor)."""
+        p = s.prediction
+        if p is None:
+            return s
+        ball = association.ThrownBall.from_path(p.t0_s, p.p0_m, p.v0_mps, self._r, self._restitution, GRAVITY_MPS2)
+        return replace(s, thrown=s.thrown[-3:] + (ball,))
 
     def move_on(self, context) -> None:
         """The controller moves on to the next ball: its track (from the frames
         since this ball was caught) becomes the current one."""
         s: TrackerState = context.get_abstract_state(self._state).get_value()
+        if s.next_track is None:  # left before its ball was caught: it flies on
+            s = self._note_tracked(s)
         nxt = s.next_track or TrackerState()
         nxt = replace(nxt, next_frame=s.next_frame, thrown=s.thrown, next_track=None)
         context.get_mutable_abstract_state(self._state).set_value(nxt)
