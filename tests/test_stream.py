@@ -155,8 +155,6 @@ def test_a_slot_is_not_fired_again_before_its_last_ball_could_have_ended():
 def test_a_stream_refuses_what_it_cannot_run():
     with pytest.raises(StreamError, match="kinematic"):
         check_scenario(load_scenario(scenario_text="simulation: {fidelity: kinematic}\nperception: {mode: ground_truth}"))
-    with pytest.raises(StreamError, match="drag"):
-        check_scenario(load_scenario(scenario_text=DYNAMIC_GT + "\nflight: {drag: true}"))
 
 
 @pytest.mark.parametrize(
@@ -243,3 +241,39 @@ def test_a_camera_stream_tracks_each_ball_from_its_own_launch(tmp_path):
         pm = r.perception_metrics
         assert pm.t_first_detection_s is not None and 0.0 <= pm.t_first_detection_s < 0.1
         assert pm.intercept_prediction_error_m is not None and pm.intercept_prediction_error_m < 0.01
+
+
+def test_a_learning_stream_aims_from_the_landing_sensors_reports_alone():
+    """The stream's correction (sim/stream_aim.py) learns from what the landing
+    sensor reports, at the time it reports it: a sensor that reports 30 mm
+    long whatever the landing moves the next aim 30 mm short, and only once
+    the report has arrived on the stream's clock."""
+    from dataclasses import dataclass
+
+    from catchthrow.perception.landing_sensor import LandingMeasurement
+    from catchthrow.planning.design import load_design
+    from catchthrow.sim.stream_aim import StreamAims
+
+    @dataclass(frozen=True)
+    class LongSensor:
+        calls: list
+
+        def measure(self, landing_point_m, t_landing_s, *, scenario_seed, trial_seed):
+            self.calls.append(tuple(landing_point_m))
+            return LandingMeasurement(point_xy_m=(1.33, 0.0), t_reported_s=t_landing_s + 0.1)
+
+    scenario = load_scenario(scenario_text=DYNAMIC_GT)
+    sensor = LongSensor([])
+    aims = StreamAims(scenario, load_design(scenario), sort_apart_m=0.0, learn=True, sensor=sensor)
+    target = scenario.target_position_m()
+    first = aims.turn_to(0, 0.0)
+    assert np.allclose(first["aim_m"], target)
+    # ball 0 lands (truly) 5 mm short at t = 1.6 s; the sensor says 30 mm long, reported at 1.7 s
+    aims.landed(0, 300, 0.0, [target[0] - 0.005, 0.0, 0.02], 1.6, first["aim_m"])
+    assert sensor.calls == [(target[0] - 0.005, 0.0, 0.02)]
+    assert np.allclose(aims.turn_to(1, 1.65)["aim_m"], target)  # not arrived yet
+    later = aims.turn_to(2, 1.75)
+    assert later["learned_from"] == 1
+    along = (np.asarray(later["aim_m"]) - target)[:2] @ ((target - scenario.base_position_m())[:2] / np.hypot(
+        *(target - scenario.base_position_m())[:2]))
+    assert along == pytest.approx(-(1.33 - target[0]), abs=1e-9)

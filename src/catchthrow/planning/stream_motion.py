@@ -104,32 +104,37 @@ def bin_target_m(base_m, target_m, apart_m: float, ball: int) -> np.ndarray:
 
 
 class ThrowPlannerByBall(ThrowPlanner):
-    """One throw planner per target, the one in force chosen per ball
-    (`select`): a stream that sorts its balls. Each planner is built for its
-    target before the stream (a run-time target: planning/retarget.py)."""
+    """The throw planner in force for the controller's current ball, set per
+    ball (`use`): a stream that sorts its balls, or aims each throw where
+    the landing correction says. Each planner is built for its aim point
+    before its ball's catch (a run-time target: planning/retarget.py)."""
 
-    def __init__(self, planners):
-        self._planners = list(planners)
-        self._ratios = [p.speed_ratio() for p in self._planners]
-        self.current = 0
+    def __init__(self, first: ThrowPlanner):
+        self.current = first
+        self._ratios: dict[int, object] = {}
 
-    def select(self, i: int) -> None:
-        self.current = int(i) % len(self._planners)
+    def use(self, planner: ThrowPlanner) -> None:
+        self.current = planner
+
+    def _ratio(self, planner: ThrowPlanner):
+        key = id(planner)
+        if key not in self._ratios:
+            self._ratios[key] = (planner, planner.speed_ratio())  # holds the planner: its id stays its own
+        return self._ratios[key][1]
 
     def plan(self, t_c_s, q_c, qd_c, qdd_c):
-        return self._planners[self.current].plan(t_c_s, q_c, qd_c, qdd_c)
+        return self.current.plan(t_c_s, q_c, qd_c, qdd_c)
 
     def speed_ratio(self):
-        if any(r is None for r in self._ratios):
+        if self._ratio(self.current) is None:
             return None
-        return lambda q_c, qd_c: self._ratios[self.current](q_c, qd_c)
+        return lambda q_c, qd_c: self._ratio(self.current)(q_c, qd_c)
 
     def warm_up(self) -> None:
-        for p in self._planners:
-            p.warm_up()
+        self.current.warm_up()
 
     def prepare(self, q_i, qd_i) -> None:
-        self._planners[self.current].prepare(q_i, qd_i)
+        self.current.prepare(q_i, qd_i)
 
     def fallback(self, t_s, q, qd, qdd):
-        return self._planners[self.current].fallback(t_s, q, qd, qdd)
+        return self.current.fallback(t_s, q, qd, qdd)

@@ -23,13 +23,14 @@ import json
 
 import numpy as np
 
-from catchthrow.config import Scenario, with_overrides
+from catchthrow.config import Scenario
 from catchthrow.files import atomic_write
 from catchthrow.perception.landing_sensor import LandingSensor
 from catchthrow.planning.landing_correction import LandingCorrection, Observation
 from catchthrow.planning.stream_motion import bin_target_m
 from catchthrow.runner.jsonl import record_line
 from catchthrow.runner.rundir import RunDir, RunDirError
+from catchthrow.sim.stream_aim import aimed_at
 
 LEARNING_FILE = "learning.json"
 # The allowed ranges (the settings' own check and `catchthrow learn`'s flags): (low, high, unit).
@@ -71,11 +72,6 @@ class LearningSettings:
 
     def to_dict(self) -> dict:
         return dc.asdict(self)
-
-
-def aimed_at(scenario: Scenario, aim_m) -> Scenario:
-    """The scenario with its throw aimed at `aim_m` (a run-time target, `target.throw_to_m`)."""
-    return with_overrides(scenario, target={"throw_to_m": [float(v) for v in aim_m]})
 
 
 def ball_target_m(scenario: Scenario, settings: LearningSettings, ball: int) -> np.ndarray:

@@ -23,6 +23,8 @@ def add_stream_parser(sub, *, scenario_flags, seed, scenario_of, output_path, ba
                    help="direct: plan the next catch from the moving arm; ready: from rest at the ready posture")
     p.add_argument("--sort_apart_m", type=float, default=0.0,
                    help="throw to two bins this far apart in turn, across the target line (default 0: one target)")
+    p.add_argument("--learn", action="store_true",
+                   help="aim each throw where the landing correction says, from a landing sensor's reports")
     p.add_argument("--seed", type=seed, default=300, help="the first ball's seed (ball k: seed + k; default 300)")
     p.add_argument("--out", required=True, help="run directory (trials.jsonl, stream.json, stream_summary.json)")
 
@@ -35,7 +37,7 @@ def add_stream_parser(sub, *, scenario_flags, seed, scenario_of, output_path, ba
             perception={"mode": args.perception},
         )
         settings = StreamSettings(balls=args.balls, interval_s=args.interval_s, return_motion=args.return_motion,
-                                  first_seed=args.seed, sort_apart_m=args.sort_apart_m)
+                                  first_seed=args.seed, sort_apart_m=args.sort_apart_m, learn=args.learn)
         try:
             settings.validate(prefix="--")
             out = output_path("--out", args.out, directory=True)

@@ -72,7 +72,7 @@ def run_stream_into(scenario: Scenario, settings, out_dir, *, progress=None) -> 
     summary = stream_summary([b.trial for b in result.results], settings.interval_s, result.launch_times_s)
     summary.update(
         planner=scenario.throw.planner, return_motion=settings.return_motion, perception=scenario.perception.mode,
-        fidelity=scenario.simulation.fidelity, sort_apart_m=settings.sort_apart_m, wall_time_s=result.wall_time_s,
+        fidelity=scenario.simulation.fidelity, sort_apart_m=settings.sort_apart_m, learn=settings.learn, wall_time_s=result.wall_time_s,
     )
     atomic_write(run.file(STREAM_SUMMARY_FILE), json.dumps(summary, indent=1) + "\n")
     return run, summary

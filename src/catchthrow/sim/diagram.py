@@ -126,12 +126,10 @@ def build_diagram(
     throw at t_c is the scenario's planner's, or `throw_planner`'s.
     `ball_slots` > 1: a stream's plant with that many balls; ground truth
     and mocap report the one `ball_slot` selects, the camera's tracker tells
-    them apart itself (no air forces)."""
+    them apart itself."""
     if throw_planner is None:
         throw_planner = ScenarioThrowPlanner(scenario, design)
     air = BallAerodynamics.of_scenario(scenario)
-    if ball_slots > 1 and air.active:
-        raise ValueError("a diagram with several balls flies them without air forces")
     builder = DiagramBuilder()
     station = add_station(builder, scenario, balls=ball_slots)
     plant = station.plant
@@ -144,10 +142,14 @@ def build_diagram(
             builder.Connect(plant.get_state_output_port(instance), ball_slot.GetInputPort(f"ball_state_{i}"))
         ball_state = ball_slot.GetOutputPort("ball_state")
     if air.active:
+        bodies = [plant.GetBodyByName(models.BALL_BODY, b).index() for b in station.balls]
         aero = builder.AddNamedSystem(
-            "ball_aerodynamics", BallAerodynamicForce(model=air, ball_body_index=station.ball_body.index())
+            "ball_aerodynamics",
+            BallAerodynamicForce(model=air, ball_body_index=bodies[0] if len(bodies) == 1 else tuple(bodies)),
         )
-        builder.Connect(plant.get_state_output_port(station.ball), aero.GetInputPort("ball_state"))
+        for i, instance in enumerate(station.balls):
+            port = aero.GetInputPort("ball_state" if i == 0 else f"ball_state_{i}")
+            builder.Connect(plant.get_state_output_port(instance), port)
         builder.Connect(aero.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     predictor_drag_per_m = air.predictor_drag_per_m(scenario.perception.model_drag)
 

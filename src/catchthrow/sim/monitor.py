@@ -209,6 +209,11 @@ class SimulationMonitor:
             "wsg_width_m": x[:, c.wsg_q[0]] + x[:, c.wsg_q[1]],
         }
 
+    @property
+    def landing(self) -> LandingEvent | None:
+        """The landing, once the released ball has landed (the outcome's, without the rest of it)."""
+        return self._landing
+
     def outcome(self) -> MonitorOutcome:
         return MonitorOutcome(
             release=self._release,

@@ -39,24 +39,18 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 
-from catchthrow.config import Scenario, with_overrides
+from catchthrow.config import Scenario
 from catchthrow.config.launcher import Launch, draw_launch
-from catchthrow.flight.aerodynamics import BallAerodynamics
+from catchthrow.perception.landing_sensor import LandingSensor
 from catchthrow.planning import fsm as fsm_steps
 from catchthrow.planning.catch_selection import SelectorState
 from catchthrow.planning.design import load_design
 from catchthrow.planning.fsm import FsmState
-from catchthrow.planning.stream_motion import (
-    RETURN_MOTIONS,
-    ThrowPlannerByBall,
-    approach_motion,
-    bin_target_m,
-    done_with_ball,
-)
-from catchthrow.planning.throw_planner import ScenarioThrowPlanner
+from catchthrow.planning.stream_motion import RETURN_MOTIONS, approach_motion, done_with_ball
 from catchthrow.records import TrialRecord
 from catchthrow.sim.diagram import build_diagram
 from catchthrow.sim.monitor import SimulationMonitor
+from catchthrow.sim.stream_aim import StreamAims
 from catchthrow.sim.trial import TrialResult, monitored_record, perception_metrics
 
 __all__ = ["StreamError", "StreamResult", "StreamSettings", "ball_slots", "run_stream"]
@@ -78,13 +72,16 @@ class StreamError(ValueError):
 class StreamSettings:
     """A stream: `balls` launches `interval_s` apart, the first with seed `first_seed` (ball k: first_seed + k).
     `sort_apart_m` > 0: the balls are thrown in turn to two bins this far apart, across the line from
-    the base to the scenario's target and centred on it (each judged at its own bin)."""
+    the base to the scenario's target and centred on it (each judged at its own bin). `learn`: each
+    throw aimed where the landing correction says from `sensor`'s reports (sim/stream_aim.py)."""
 
     balls: int = 10
     interval_s: float = 1.2
     return_motion: str = "direct"
     first_seed: int = 300
     sort_apart_m: float = 0.0
+    learn: bool = False
+    sensor: LandingSensor = LandingSensor()
 
     def validate(self, prefix: str = "stream.") -> StreamSettings:
         """Self, or StreamError naming the first setting out of range (`prefix`: "--" for the flags)."""
@@ -107,11 +104,9 @@ class StreamSettings:
 def check_scenario(scenario: Scenario) -> None:
     """StreamError unless a stream can run the scenario: contact physics
     (the kinematic fidelity writes the arm's state from t_c, which a stream's
-    next catch cannot follow), no air forces."""
+    next catch cannot follow)."""
     if scenario.simulation.fidelity != "dynamic":
         raise StreamError("simulation.fidelity = kinematic: a stream runs the dynamic fidelity only")
-    if BallAerodynamics.of_scenario(scenario).active:
-        raise StreamError("flight.drag / flight.magnus: a stream flies its balls without air forces")
 
 
 def parked_m(scenario: Scenario, i: int) -> np.ndarray:
@@ -154,16 +149,17 @@ class _Ball:
     t_off_s: float | None = None  # when it left it for the next
     final_fsm: FsmState | None = None  # the FSM the controller left this ball with
     perception: object = None  # what perception saw of it, taken when the controller left it
+    learning: dict | None = None  # a learning stream's: where it was aimed, from what, and its landing's report
 
 
 class _StreamDriver:
     """The simulator's monitor for the whole stream: each ball's monitor,
     the launches and the controller's moves from ball to ball."""
 
-    def __init__(self, simulator, handles, scenario: Scenario, settings: StreamSettings, design, throw_planner=None):
+    def __init__(self, simulator, handles, scenario: Scenario, settings: StreamSettings, design, aims: StreamAims):
         self._sim, self._h, self._s, self._settings = simulator, handles, scenario, settings
         self._design = design
-        self._throw_planner = throw_planner  # a sorting stream's: one target per ball
+        self._aims = aims
         self._slots = len(handles.station.balls)
         dt = scenario.simulation.time_step_s
         self.launch_times_s = [round(k * settings.interval_s / dt) * dt for k in range(settings.balls)]
@@ -195,6 +191,7 @@ class _StreamDriver:
         ball = _Ball(k, seed, slot, launch, self.launch_times_s[k], monitor)
         if k == 0:
             ball.t_on_s = ball.t_launch_s
+            ball.learning = self._aims.turn_to(0, ball.t_launch_s)
         self.balls.append(ball)
         return ball
 
@@ -222,8 +219,7 @@ class _StreamDriver:
         self.current += 1
         nxt = self.balls[self.current]
         nxt.t_on_s = t
-        if self._throw_planner is not None:
-            self._throw_planner.select(nxt.index)
+        nxt.learning = self._aims.turn_to(nxt.index, t)
         camera = self._s.perception.mode == "camera"
         afresh = [planner, h.selector, *h.seeded, h.predictor]
         for system in dict.fromkeys(afresh):  # each once
@@ -258,6 +254,12 @@ class _StreamDriver:
                 status = ball.monitor(root)
                 if status.severity() == EventStatus.Severity.kReachedTermination:
                     ball.watching = False
+                    landing = ball.monitor.landing
+                    if landing is not None and ball.learning is not None:
+                        ball.learning["landing_report"] = self._aims.landed(
+                            ball.index, ball.seed, ball.t_launch_s, landing.point_m, landing.t_s - ball.t_launch_s,
+                            ball.learning["aim_m"],
+                        )
                 elif t >= ball.t_launch_s + self._s.simulation.max_time_s - 1e-9:
                     ball.watching = False  # its trial's time is up, as a single trial's
         if self.current + 1 < len(self.balls) and self._controller_done(root, t):
@@ -292,17 +294,9 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
     check_scenario(scenario)
     wall0 = time.perf_counter()
     design = load_design(scenario)
-    judged = [scenario, scenario]  # each ball's scenario, its own bin's target (ball k: judged[k % 2])
-    throw_planner = None
-    if settings.sort_apart_m:
-        judged = [
-            with_overrides(scenario, target={"throw_to_m": [float(v) for v in bin_target_m(
-                scenario.base_position_m(), scenario.target_position_m(), settings.sort_apart_m, k)]})
-            for k in range(2)
-        ]
-        throw_planner = ThrowPlannerByBall([ScenarioThrowPlanner(j, design) for j in judged])
+    aims = StreamAims(scenario, design, sort_apart_m=settings.sort_apart_m, learn=settings.learn, sensor=settings.sensor)
     handles = build_diagram(
-        scenario, design, settings.first_seed, ball_slots=ball_slots(scenario, settings), throw_planner=throw_planner
+        scenario, design, settings.first_seed, ball_slots=ball_slots(scenario, settings), throw_planner=aims.throw_planner
     )
     simulator = Simulator(handles.diagram)
     simulator.set_target_realtime_rate(0.0)
@@ -318,7 +312,7 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
     for i, instance in enumerate(station.balls):
         plant.SetFreeBodyPose(ctx, plant.GetBodyByName("ball", instance), RigidTransform(parked_m(scenario, i)))
     ResetIntegratorFromFlags(simulator, "runge_kutta2", scenario.simulation.time_step_s)
-    driver = _StreamDriver(simulator, handles, scenario, settings, design, throw_planner)
+    driver = _StreamDriver(simulator, handles, scenario, settings, design, aims)
     driver.launch_next(root)  # ball 0 at t = 0, before the first step, as a single trial's
     simulator.set_monitor(driver)
     t_end = driver.launch_times_s[-1] + scenario.simulation.max_time_s + 1.0
@@ -339,7 +333,7 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
         fsm = ball.final_fsm if ball.final_fsm is not None else FsmState()
         handles_k = dataclasses.replace(handles, station=station.for_ball(ball.slot))
         record, trace = monitored_record(
-            judged[ball.index % 2], ball.seed, ball.launch, fsm, ball.monitor, handles_k, root, error=None,
+            aims.judged(ball.index), ball.seed, ball.launch, fsm, ball.monitor, handles_k, root, error=None,
             perception=ball.perception, arm_window_s=_arm_window(ball),
         )
         record, trace = in_ball_time(record, trace, ball.t_launch_s)
@@ -348,6 +342,7 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
             "stream_ball": ball.index, "stream_t_launch_s": ball.t_launch_s, "stream_slot": ball.slot,
             # When the controller took this ball on and left it, in the ball's time: the arm's metrics are from then.
             "stream_controller_on_s": [on_s - ball.t_launch_s, off_s - ball.t_launch_s],
+            **({} if ball.learning is None else {"learning": ball.learning}),
         })
         results.append(TrialResult(trial=record, trace=trace))
     return StreamResult(results, driver.launch_times_s, time.perf_counter() - wall0)
