@@ -1,6 +1,7 @@
 """The learning curve of `catchthrow learn`: landing error against ball
 index, with the landing correction and without it, on the same seeds; and
-its table. Reads the run directories only (runner/learning.py writes them)."""
+its table. Reads the run directories only (runner/learning.py writes them,
+and runner/stream_run.py a stream's, with `--learn` or without)."""
 
 from __future__ import annotations
 
@@ -15,14 +16,23 @@ FIRST_BALLS = 10  # the issue's balls 1–10 ...
 LAST_BALLS = 20  # ... against balls 31–50 (the last 20)
 
 
+# A stream without `--learn` records no learning entry: nothing learned.
+_NOT_LEARNING = {"estimate_along_across_m": [0.0, 0.0], "learned_from": 0, "gated": 0}
+
+
+def _ball(record) -> int:
+    learning = record.extras.get("learning")
+    return int(learning["ball"] if learning is not None else record.extras["stream_ball"])
+
+
 def _by_ball(run_dir) -> list:
-    return sorted(RunDir(run_dir).trial_records(), key=lambda r: r.extras["learning"]["ball"])
+    return sorted(RunDir(run_dir).trial_records(), key=_ball)
 
 
 def ball_errors_m(run_dir, records=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(ball index, landing error (NaN: no landing), on target) of a learning run, by ball."""
     records = _by_ball(run_dir) if records is None else records
-    ball = np.array([r.extras["learning"]["ball"] for r in records])
+    ball = np.array([_ball(r) for r in records])
     error = np.array([np.nan if r.landing_error_m is None else r.landing_error_m for r in records])
     success = np.array([bool(r.success) for r in records])
     return ball, error, success
@@ -33,7 +43,7 @@ def summary(run_dir) -> dict:
     records = _by_ball(run_dir)
     ball, error, success = ball_errors_m(run_dir, records)
     first, last = error[:FIRST_BALLS], error[-LAST_BALLS:] if len(error) >= FIRST_BALLS + LAST_BALLS else error[:0]
-    final = records[-1].extras["learning"]
+    final = records[-1].extras.get("learning", _NOT_LEARNING)
     return {
         "balls": len(ball),
         "success": float(np.mean(success)) if len(success) else float("nan"),
