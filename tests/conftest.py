@@ -123,6 +123,7 @@ def fresh_default_design(scenario):
 SHARED_FIXTURES = frozenset({
     "cli_trial_300", "fresh_default_design",  # session-scoped, here
     "swept", "coverage_dir", "good_run", "small_library", "shipped_trial", "dynamic_300", "trial_ok", "reference",
+    "five_balls",
 })
 
 
