@@ -49,6 +49,17 @@ def test_a_catch_the_fsm_gave_up_on_is_bounce_out_if_the_ball_touched_the_hand_e
     assert _reason(CLEAN, fsm_failure=other) == (R.CONFIG_MISMATCH, "gap")  # the FSM's own, unchanged
 
 
+def test_a_ball_another_ball_hit_fails_as_ball_collision_before_any_other_cause():
+    hit = dc.replace(CLEAN, ball_collision_t_s=0.45, touched_hand=False)
+    gave_up = FailureRecord(R.BOUNCE_OUT, "the fingers closed on nothing")
+    assert contact_failure(gave_up, hit, None, SCENARIO, 0.9, t_failed_s=0.6).reason == R.BALL_COLLISION
+    f = contact_failure(None, dc.replace(hit, touched_hand=True), 0.6, SCENARIO, 0.9)  # hit, landed 0.6 m off
+    assert f.reason == R.BALL_COLLISION and "t = 0.450 s" in f.message
+    # hit after the FSM had already failed: not the cause; hit and still on target: no failure
+    assert contact_failure(gave_up, hit, None, SCENARIO, 0.9, t_failed_s=0.4).reason == R.WORKSPACE_BOUNDARY
+    assert contact_failure(None, dc.replace(hit, touched_hand=True), 0.01, SCENARIO, 0.9) is None
+
+
 def test_the_physical_classes_in_their_order():
     dropped = dc.replace(CLEAN, drop_t_s=0.63)
     assert _reason(dropped) == (R.DROP, "the held ball fell out of the hand at t = 0.630 s, before release")

@@ -90,7 +90,7 @@ def test_failure_reasons_are_the_seven_of_the_spec_missed_grasp_and_the_physical
     assert [r.value for r in FailureReason] == [
         "perception_latency", "workspace_boundary", "config_mismatch", "joint_velocity_limit", "grasp_slip",
         "bounce_out", "drop", "release_disturbed", "release_blocked", "torque_saturated", "joint_speed_exceeded", "missed_grasp",
-        "landing_error", "sim_error", "controller_lost",
+        "landing_error", "sim_error", "ball_collision", "controller_lost",
     ]
     assert FAILURE_REASONS == tuple(FailureReason)
     assert FailureReason.GRASP_SLIP == "grasp_slip" and f"{FailureReason.GRASP_SLIP}" == "grasp_slip"

@@ -13,8 +13,9 @@ where the balls it tracked and did not catch fly on (their last
 prediction, to the floor), and that a ball on the floor is out of play.
 Of what is left, the detection closest to where its own track says its
 ball is (predicted, or extrapolated from its last two measurements); a
-track that has nothing yet takes the detection farthest from the hand:
-a new ball comes from far away.
+track that has nothing yet takes the detection farthest from the hand, if
+it is at least NEW_BALL_MIN_DISTANCE_M away: a new ball comes from far
+away, and a ball near the arm is one the arm has met.
 """
 
 from __future__ import annotations
@@ -38,6 +39,9 @@ REBOUND_MARGIN_M = 0.10
 ON_FLOOR_RADII = 3.0
 # A detection farther than this from the track's expected position is another ball.
 ASSOCIATION_GATE_M = 0.30
+# A new track starts only on a detection at least this far from the hand: a new ball comes from
+# the launcher, far away; a ball near the arm is one the arm has met (deflected, dropped).
+NEW_BALL_MIN_DISTANCE_M = 0.8
 # Ball-coloured points farther than this many radii from a cluster's seed belong to another ball.
 CLUSTER_RADII = 3.0
 
@@ -124,7 +128,9 @@ def pick_detection(centres, t_s: float, *, expected_m, hand_m) -> int | None:
         return i if d[i] <= ASSOCIATION_GATE_M else None
     if hand_m is None:
         return 0
-    return int(np.argmax(np.linalg.norm(c - np.asarray(hand_m, float), axis=1)))
+    d = np.linalg.norm(c - np.asarray(hand_m, float), axis=1)
+    i = int(np.argmax(d))
+    return i if d[i] >= NEW_BALL_MIN_DISTANCE_M else None
 
 
 def expected_position_m(measurements, prediction, t_s: float):

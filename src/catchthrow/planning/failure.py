@@ -32,6 +32,8 @@ class FailureReason(str, enum.Enum):
     MISSED_GRASP = "missed_grasp"  # confirmed from the estimate, but the true ball was ≥ ε_c from the hand
     LANDING_ERROR = "landing_error"  # landed farther from the target than the tolerance
     SIM_ERROR = "sim_error"  # the simulator raised, the worker died, or no terminal state in time
+    # dynamic, a stream: another ball hit this one (in the air or in the hand) and it then failed
+    BALL_COLLISION = "ball_collision"
     # hardware-in-the-loop: the controller's commands stopped mid-trial and the driver held position
     CONTROLLER_LOST = "controller_lost"
 

@@ -158,6 +158,7 @@ class ContactRecord:
     contact_relative_speed_mps: float | None = None  # ‖v_ball − v_hand‖ the step before the ball first touched the hand
     release_clearance_mm: float | None = None  # the planned gap between the released ball and the gripper's shapes
     release_turn_deg: float | None = None  # the wrist turn that made the release clear (planning.release_clearance)
+    ball_collision_t_s: float | None = None  # a stream's: when another ball first hit this one (written when it did)
 
     def to_json_dict(self) -> dict:
         return {
@@ -178,6 +179,7 @@ class ContactRecord:
             "contact_relative_speed_mps": self.contact_relative_speed_mps,
             "release_clearance_mm": self.release_clearance_mm,
             "release_turn_deg": self.release_turn_deg,
+            **({} if self.ball_collision_t_s is None else {"ball_collision_t_s": self.ball_collision_t_s}),
         }
 
 

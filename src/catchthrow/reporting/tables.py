@@ -28,6 +28,7 @@ FAILURE_ROWS = (
     ("release_blocked", "Release blocked (dynamic: refused, the hand would meet the ball)", "Release", None),
     ("torque_saturated", "Torque saturated (dynamic)", "Throw", None),
     ("landing_error", "Landing error", "Flight", None),
+    ("ball_collision", "Ball collision (a stream: hit by another ball)", "—", None),
     ("controller_lost", "Controller lost (hardware: its commands stopped, the driver held)", "—", None),
     ("sim_error", "Simulation error", "—", None),
 )

@@ -48,6 +48,7 @@ def missed_grasp_failure(outcome: MonitorOutcome) -> FailureRecord | None:
 def contact_failure(
     fsm_failure: FailureRecord | None, contact, landing_error_m: float | None, scenario: Scenario,
     max_joint_speed_ratio: float | None = None, *, fastest_joint_at: tuple[int, float] | None = None,
+    t_failed_s: float | None = None,
 ) -> FailureRecord | None:
     """Dynamic fidelity: the physical cause of a failed trial, from what the
     contact simulation measured (each with its measured quantity), or the
@@ -64,10 +65,19 @@ def contact_failure(
     have stopped the arm). A trial that missed the target after the catch:
     `grasp_slip` (the ball moved in the hand by more than
     `gripper.slip_threshold_m`), `release_disturbed`; none of them:
-    `landing_error` (decided by the caller).
+    `landing_error` (decided by the caller). Before all of them, in a
+    stream: `ball_collision` when another ball hit this one before whatever
+    then failed (before the FSM's failure at `t_failed_s`, if it failed).
     """
     if contact is None:
         return fsm_failure
+    too_fast = max_joint_speed_ratio is not None and max_joint_speed_ratio > 1.0
+    missed = landing_error_m is None or landing_error_m > scenario.target.tolerance_m
+    hit_s = contact.ball_collision_t_s
+    failed = fsm_failure is not None or contact.drop_t_s is not None or too_fast or missed
+    if hit_s is not None and failed and (fsm_failure is None or t_failed_s is None or hit_s <= t_failed_s + 1e-9):
+        then = "" if fsm_failure is None else f"; then: {fsm_failure.message}"
+        return FailureRecord(FailureReason.BALL_COLLISION, f"another ball hit this one at t = {hit_s:.3f} s{then}")
     if fsm_failure is not None:
         if fsm_failure.reason in (FailureReason.BOUNCE_OUT, FailureReason.WORKSPACE_BOUNDARY):
             if contact.touched_hand:
@@ -83,9 +93,7 @@ def contact_failure(
         return FailureRecord(
             FailureReason.DROP, f"the held ball fell out of the hand at t = {contact.drop_t_s:.3f} s, before release"
         )
-    too_fast = max_joint_speed_ratio is not None and max_joint_speed_ratio > 1.0
     where = "" if fastest_joint_at is None else f" (joint {fastest_joint_at[0] + 1} at t = {fastest_joint_at[1]:.3f} s)"
-    missed = landing_error_m is None or landing_error_m > scenario.target.tolerance_m
     if contact.torque_saturation_in_throw_s > 0 and (too_fast or missed):
         # The cause of what followed: the arm could not follow the throw (it lagged, then caught up too fast).
         worst = int(np.argmax(contact.peak_torque_demand_ratio))

@@ -102,6 +102,7 @@ class ContactMeasurements:
     restitution_by_surface: dict[str, float | None]  # each surface the ball touched → its rebound in this plant
     hold_point_at_release_m: np.ndarray | None  # the held ball's centre in the gripper frame just before t_r
     contact_relative_speed_mps: float | None  # ‖v_ball − v_hand‖ at the ball, the step before it first touched the hand
+    ball_collision_t_s: float | None = None  # a stream's: when another ball first touched this one
 
 
 @dataclass(frozen=True)
@@ -168,6 +169,11 @@ class SimulationMonitor:
         self._surface_of_body.update({int(b): "finger_pad" for b in plant.GetBodyIndices(station.wsg)})
         self._surface_of_body[int(station.gripper_body.index())] = "palm"
         self._surface_of_body[int(plant.world_body().index())] = "floor"
+        for other in station.balls:  # a stream's other balls
+            if other != station.ball:
+                for b in plant.GetBodyIndices(other):
+                    self._surface_of_body[int(b)] = "ball"
+        self._ball_collision_t_s: float | None = None
         self._surfaces: set[str] = set()
         # The plant's state the step before the ball first touched the hand (its relative speed, in outcome()).
         self._x_before_touch: np.ndarray | None = None
@@ -240,6 +246,7 @@ class SimulationMonitor:
             },
             hold_point_at_release_m=self._p_G_last_m,
             contact_relative_speed_mps=self._relative_speed_mps(self._x_before_touch),
+            ball_collision_t_s=self._ball_collision_t_s,
         )
 
     def _relative_speed_mps(self, x) -> float | None:
@@ -363,7 +370,10 @@ class SimulationMonitor:
         results = self._plant.get_contact_results_output_port().Eval(ctx)
         peak = 0.0
         for other, info in ball_contacts(results, self._ball_body_index):
-            self._surfaces.add(self._surface_of_body.get(int(other), "other"))
+            surface = self._surface_of_body.get(int(other), "other")
+            self._surfaces.add(surface)
+            if surface == "ball" and self._ball_collision_t_s is None:
+                self._ball_collision_t_s = t
             if other in self._robot_body_indices:
                 peak = max(peak, float(np.linalg.norm(info.contact_force())))
         return peak

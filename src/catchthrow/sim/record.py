@@ -194,8 +194,10 @@ def simulated_record(
         max_joint_speed_ratio = float(ratios[i, j])
         fastest = (int(j), float(t[i]))
     if contact is not None and error is None:
+        t_failed_s = fsm.log[-1][1] if fsm.log and fsm.log[-1][0] == "FAILED" else None
         fsm_failure = contact_failure(
-            fsm_failure, contact, landing_error_m, scenario, max_joint_speed_ratio, fastest_joint_at=fastest
+            fsm_failure, contact, landing_error_m, scenario, max_joint_speed_ratio, fastest_joint_at=fastest,
+            t_failed_s=t_failed_s,
         )
     failure = classify_outcome(
         fsm_failure, error, landing_error_m,
@@ -241,6 +243,7 @@ def simulated_record(
             torque_saturation_s=contact.torque_saturation_s,
             ball_restitution_by_surface=contact.restitution_by_surface,
             contact_relative_speed_mps=contact.contact_relative_speed_mps,
+            ball_collision_t_s=contact.ball_collision_t_s,
             touched_hand=contact.touched_hand,
             release_disturbed_t_s=contact.disturbed_t_s,
             **_hold_and_trim(contact, fsm),

@@ -384,7 +384,9 @@ def in_ball_time(record: TrialRecord, trace: dict, t0_s: float) -> tuple[TrialRe
         )
     if record.contact_metrics is not None:
         cm = record.contact_metrics
-        changes["contact_metrics"] = dataclasses.replace(cm, release_disturbed_t_s=shift(cm.release_disturbed_t_s))
+        changes["contact_metrics"] = dataclasses.replace(
+            cm, release_disturbed_t_s=shift(cm.release_disturbed_t_s), ball_collision_t_s=shift(cm.ball_collision_t_s)
+        )
     trace = dict(trace)
     if "t_s" in trace:
         trace["t_s"] = np.asarray(trace["t_s"]) - t0_s
