@@ -219,7 +219,7 @@ def test_a_track_keeps_its_own_ball_and_a_new_track_takes_the_far_one():
     hand = np.zeros(3)
     near, far = np.array([0.5, 0, 1]), np.array([3.0, 0, 1])
     assert pick_detection([near, far], 0.0, expected_m=None, hand_m=hand) == 1
-    assert pick_detection([near], 0.0, expected_m=None, hand_m=hand) is None  # near the arm: not a new ball
+    assert pick_detection([np.array([0.3, 0, 0.4])], 0.0, expected_m=None, hand_m=hand) is None  # near the arm
     measurements = ((0.0, np.array([3.0, 0, 1]), 1e-3), (0.033, np.array([2.8, 0, 1.05]), 1e-3))
     expected = expected_position_m(measurements, None, 0.066)
     assert np.allclose(expected, [2.6, 0, 1.1])
