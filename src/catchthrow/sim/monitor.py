@@ -169,10 +169,8 @@ class SimulationMonitor:
         self._surface_of_body.update({int(b): "finger_pad" for b in plant.GetBodyIndices(station.wsg)})
         self._surface_of_body[int(station.gripper_body.index())] = "palm"
         self._surface_of_body[int(plant.world_body().index())] = "floor"
-        for other in station.balls:  # a stream's other balls
-            if other != station.ball:
-                for b in plant.GetBodyIndices(other):
-                    self._surface_of_body[int(b)] = "ball"
+        others = [b for inst in station.balls if inst != station.ball for b in plant.GetBodyIndices(inst)]
+        self._surface_of_body.update({int(b): "ball" for b in others})  # a stream's other balls
         self._ball_collision_t_s: float | None = None
         self._surfaces: set[str] = set()
         # The plant's state the step before the ball first touched the hand (its relative speed, in outcome()).
