@@ -163,6 +163,7 @@ def test_a_stream_refuses_what_it_cannot_run():
         (["--balls", "0"], "--balls = 0: out of range"),
         (["--interval_s", "0.1"], "--interval_s = 0.1: out of range (allowed: 0.3 to 10 s)"),
         (["--seed", "2147483647", "--balls", "3"], "--seed"),
+        (["--scenario_text", "simulation: {fidelity: kinematic}"], "simulation.fidelity = kinematic"),
     ],
 )
 def test_bad_stream_flags_are_one_line_exit_2_and_nothing_written(tmp_path, capsys, flags, says):

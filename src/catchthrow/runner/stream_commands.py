@@ -30,16 +30,14 @@ def add_stream_parser(sub, *, scenario_flags, seed, scenario_of, output_path, ba
 
     def run(args) -> int:
         from catchthrow.runner.rundir import RunDirError
-        from catchthrow.sim.stream import StreamError, StreamSettings
+        from catchthrow.sim.stream import StreamError, StreamSettings, check_scenario
 
-        scenario = scenario_of(
-            args, throw={"planner": args.planner}, simulation={"fidelity": "dynamic"},
-            perception={"mode": args.perception},
-        )
+        scenario = scenario_of(args, throw={"planner": args.planner}, perception={"mode": args.perception})
         settings = StreamSettings(balls=args.balls, interval_s=args.interval_s, return_motion=args.return_motion,
                                   first_seed=args.seed, sort_apart_m=args.sort_apart_m, learn=args.learn)
         try:
             settings.validate(prefix="--")
+            check_scenario(scenario)
             out = output_path("--out", args.out, directory=True)
             return stream_command(scenario, settings, out)
         except (StreamError, RunDirError) as e:
