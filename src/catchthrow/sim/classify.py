@@ -73,7 +73,7 @@ def contact_failure(
         return fsm_failure
     too_fast = max_joint_speed_ratio is not None and max_joint_speed_ratio > 1.0
     missed = landing_error_m is None or landing_error_m > scenario.target.tolerance_m
-    hit_s = contact.ball_collision_t_s
+    hit_s = getattr(contact, "ball_collision_t_s", None)  # a stream's (ContactMeasurements has it; a test's may not)
     failed = fsm_failure is not None or contact.drop_t_s is not None or too_fast or missed
     if hit_s is not None and failed and (fsm_failure is None or t_failed_s is None or hit_s <= t_failed_s + 1e-9):
         then = "" if fsm_failure is None else f"; then: {fsm_failure.message}"
