@@ -165,6 +165,7 @@ class _StreamDriver:
         self.launch_times_s = [round(k * settings.interval_s / dt) * dt for k in range(settings.balls)]
         self.balls: list[_Ball] = []
         self.current = 0  # the ball the controller is on
+        self._returning = False  # `ready`: the arm is on its way back for the current ball
         self._speed_fraction = scenario.catch.speed_fraction_max
 
     # --- the launcher -------------------------------------------------------
@@ -205,6 +206,21 @@ class _StreamDriver:
         return FsmState()  # launched, not yet the controller's
 
     # --- the controller's move to the next ball --------------------------------
+    def _approach_from(self, planner_ctx, fsm: FsmState, t: float):
+        """The way on from the reference's state now (planning/stream_motion.py)."""
+        current = self._h.planner._trajectory(planner_ctx, fsm)
+        q, qd, _ = fsm_steps.reference(current, t, self._design.q_ready_rad)
+        return approach_motion(t, q, qd, current, self._design.q_ready_rad, self._speed_fraction)
+
+    def _return_to_ready(self, root, t: float) -> None:
+        """`ready`: done with its ball, the arm heads for the ready posture at
+        once, before the next ball is in the air (`direct` waits for the next
+        ball and plans its catch from wherever the throw left the arm)."""
+        planner = self._h.planner
+        planner_ctx = planner.GetMyMutableContextFromRoot(root)
+        planner.set_approach(planner_ctx, self._approach_from(planner_ctx, planner.fsm(planner_ctx), t))
+        self._returning = True
+
     def _move_on(self, root, t: float) -> None:
         h = self._h
         planner = h.planner
@@ -213,10 +229,9 @@ class _StreamDriver:
         left = self.balls[self.current]
         left.final_fsm, left.t_off_s = fsm, t
         left.perception = perception_metrics(self._s, h, root, fsm, left.launch, t_launch_s=left.t_launch_s)
-        current = planner._trajectory(planner_ctx, fsm)
-        q, qd, _ = fsm_steps.reference(current, t, self._design.q_ready_rad)
-        approach = approach_motion(t, q, qd, current, self._design.q_ready_rad, self._speed_fraction)
+        approach = self._approach_from(planner_ctx, fsm, t)
         self.current += 1
+        self._returning = False
         nxt = self.balls[self.current]
         nxt.t_on_s = t
         nxt.learning = self._aims.turn_to(nxt.index, t)
@@ -262,6 +277,8 @@ class _StreamDriver:
                         )
                 elif t >= ball.t_launch_s + self._s.simulation.max_time_s - 1e-9:
                     ball.watching = False  # its trial's time is up, as a single trial's
+        if self._settings.return_motion == "ready" and not self._returning and self._controller_done(root, t):
+            self._return_to_ready(root, t)
         if self.current + 1 < len(self.balls) and self._controller_done(root, t):
             self._move_on(root, t)
         if len(self.balls) < self._settings.balls and t >= self.launch_times_s[len(self.balls)] - 1e-9:

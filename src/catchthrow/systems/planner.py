@@ -16,7 +16,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from catchthrow import seeds
 from catchthrow.config import Scenario
 from catchthrow.planning import fsm as fsm_steps
-from catchthrow.planning.fsm import FsmSettings, FsmState
+from catchthrow.planning.fsm import FsmSettings, FsmState, Mode
 from catchthrow.planning.throw_planner import ThrowPlanner
 from catchthrow.systems.trial_seed import TrialSeedParameter
 
@@ -134,7 +134,13 @@ class MotionPlanner(LeafSystem):
     # --- outputs ---------------------------------------------------------
     def _trajectory(self, context, fsm: FsmState):
         traj = fsm_steps.reference_trajectory(fsm, lambda: self._catch_plan.Eval(context))
-        return context.get_abstract_state(self._approach).get_value().value if traj is None else traj
+        approach = context.get_abstract_state(self._approach).get_value().value
+        if approach is None or traj is None:
+            return approach if traj is None else traj
+        # A stream's way back, set once done with this ball (after the FSM's last transition;
+        # an earlier one led to this ball's catch and is past).
+        done = fsm.mode in (Mode.POST_RELEASE, Mode.FAILED) and approach.start_time_s >= fsm.log[-1][1] - 1e-9
+        return approach if done else traj
 
     def _reference(self, context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         fsm = context.get_abstract_state(self._fsm).get_value()
