@@ -23,10 +23,6 @@ CONDITIONS = (
 RUNS = {"with correction": True, "without": False}
 
 
-def _no_setup() -> None:
-    pass
-
-
 def _stream(flight_text: str, learn: bool, balls: int, out_dir: str) -> str:
     from catchthrow.config import load_scenario
     from catchthrow.runner.stream_run import run_stream_into
@@ -47,18 +43,11 @@ def main() -> int:
     out = Path(args.out)
     dirs = {(c, r): out / c.replace(" ", "_") / ("corrected" if learn else "uncorrected")
             for c, _ in CONDITIONS for r, learn in RUNS.items()}
-    from catchthrow.runner.pool import WorkerPool
+    from catchthrow.runner.pool import run_each
 
     texts = dict(CONDITIONS)
     todo = [(texts[c], RUNS[r], args.balls, str(d)) for (c, r), d in dirs.items() if not (d / "stream_summary.json").exists()]
-    pool = WorkerPool(max(1, args.workers), _no_setup)
-    try:
-        for done in [pool.submit(_stream, *job) for job in todo]:
-            print(f"wrote {done.result()}", flush=True)
-    except BaseException:
-        pool.stop()
-        raise
-    pool.close()
+    run_each(_stream, todo, args.workers, report=lambda done: print(f"wrote {done}", flush=True))
 
     from catchthrow.reporting.learning_report import draw_learning_curve, learning_table
 

@@ -21,10 +21,6 @@ SERIES = (("uct", "direct"), ("uct_online", "direct"), ("sequential", "direct"),
 EXTRA_CELLS = (("uct_online", "direct", 1.0, "camera", 0.5), ("uct_online", "direct", 1.0, "ground_truth", 0.0))
 
 
-def _no_setup() -> None:
-    pass
-
-
 def _cell(planner: str, return_motion: str, interval_s: float, perception: str, sort_apart_m: float, balls: int,
           out_dir: str) -> str:
     from catchthrow.config import load_scenario, with_overrides
@@ -57,17 +53,10 @@ def main() -> int:
         for spec in specs
     }
     if not args.report_only:
-        from catchthrow.runner.pool import WorkerPool
+        from catchthrow.runner.pool import run_each
 
         todo = [(*spec, args.balls, str(d)) for spec, d in cells.items() if not (d / "stream_summary.json").exists()]
-        pool = WorkerPool(max(1, args.workers), _no_setup)
-        try:
-            for done in [pool.submit(_cell, *job) for job in todo]:
-                print(f"wrote {done.result()}", flush=True)
-        except BaseException:
-            pool.stop()
-            raise
-        pool.close()
+        run_each(_cell, todo, args.workers, report=lambda done: print(f"wrote {done}", flush=True))
     from catchthrow.reporting.stream_report import draw_throughput, read_summaries, throughput_table
 
     summaries = read_summaries([d for d in cells.values() if (d / "stream_summary.json").exists()])

@@ -9,10 +9,6 @@ from pathlib import Path
 RUNS = {"with correction": "corrected", "without": "uncorrected"}
 
 
-def _no_setup() -> None:
-    pass
-
-
 def _run_one(scenario_yaml: str, settings, out_dir: str) -> str:
     from catchthrow.config import scenario_from_yaml
     from catchthrow.runner.learning import run_learning
@@ -59,20 +55,9 @@ def learn_command(scenario, out: Path, *, settings, workers: int) -> int:
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(dump_scenario(scenario), dc.replace(settings, correct=label == "with correction"), str(d))
             for label, d in dirs.items()]
-    if workers >= 2:  # the runner's pool: its workers die with this process, even SIGKILLed
-        from catchthrow.runner.pool import WorkerPool
+    from catchthrow.runner.pool import run_each  # its workers die with this process, even SIGKILLed
 
-        pool = WorkerPool(2, _no_setup)
-        try:
-            for done in [pool.submit(_run_one, *job) for job in jobs]:
-                print(f"wrote {done.result()}", flush=True)
-        except BaseException:
-            pool.stop()
-            raise
-        pool.close()
-    else:
-        for job in jobs:
-            print(f"wrote {_run_one(*job)}", flush=True)
+    run_each(_run_one, jobs, min(workers, 2), report=lambda done: print(f"wrote {done}", flush=True))
     title = (f"{scenario.name}: drag {'on' if scenario.flight.drag else 'off'}, "
              f"spin {list(scenario.flight.spin_radps) if scenario.flight.magnus else 'none'}, "
              f"{scenario.throw.planner}, {scenario.perception.mode}, {scenario.simulation.fidelity}")

@@ -128,6 +128,37 @@ class WorkerPool:
         self._executor.shutdown(wait=True)
 
 
+def _no_setup() -> None:
+    pass
+
+
+def run_each(fn: Callable, jobs: list[tuple], n_workers: int, *, report: Callable | None = None) -> list:
+    """`fn(*job)` for each job on at most `n_workers` processes (one: here,
+    in this process), the results in the jobs' order, `report(result)` on each
+    as it comes in that order; on an error or an interrupt the pool's workers
+    are stopped. For a few long jobs (whole runs), not for trials: a worker
+    that dies is not retried (`run_pooled` does that)."""
+    if n_workers < 2 or len(jobs) < 2:
+        results = []
+        for job in jobs:
+            results.append(fn(*job))
+            if report is not None:
+                report(results[-1])
+        return results
+    pool = WorkerPool(min(n_workers, len(jobs)), _no_setup)
+    results = []
+    try:
+        for future in [pool.submit(fn, *job) for job in jobs]:
+            results.append(future.result())
+            if report is not None:
+                report(results[-1])
+    except BaseException:
+        pool.stop()
+        raise
+    pool.close()
+    return results
+
+
 def run_pooled(
     tasks: list[int],
     n_workers: int,
