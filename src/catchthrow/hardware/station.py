@@ -316,11 +316,7 @@ class HardwareStation:
         if t_launch > t_now:
             sim.AdvanceTo(t_launch)
         launch = draw_launch(s, seed)
-        plant, ctx = self.station.plant, self._plant_context()
-        plant.SetFreeBodyPose(ctx, self.station.ball_body, RigidTransform(launch.position_m))
-        plant.SetFreeBodySpatialVelocity(
-            ctx, self.station.ball_body, SpatialVelocity(np.array(s.flight.spin_radps, float), launch.velocity_mps)
-        )
+        self.station.launch_ball(self._plant_context(), launch, s.flight.spin_radps)
         view = self._view
         view.fsm, view.fsm_seed = FsmState(), seed
         self.mocap.start(seed, t_launch)

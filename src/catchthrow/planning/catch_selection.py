@@ -25,6 +25,7 @@ import numpy as np
 from catchthrow import seeds
 from catchthrow.config import Catch
 from catchthrow.planning.catch import SHOULDER_HEIGHT_M, CatchPlan, NoCatch, plan_catch_for
+from catchthrow.planning.fsm import reference
 
 REPLAN_SHIFT_M = 0.005
 # How far ahead a provisional NoCatch looks for the ball's closest approach
@@ -110,7 +111,7 @@ class CatchSelection:
             if s.start is None:
                 q_now, qd_now = self.q_ready_rad, np.zeros(7)
             else:
-                q_now, qd_now = _state_at(s.start, t)
+                q_now, qd_now, _ = reference(s.start, t, self.q_ready_rad)
         rng = seeds.rng("grasp_selector", self.catch.selector_seed, trial_seed, s.calls)
         # The time-optimal rescue for a first plan, and to re-plan one: a
         # Hermite plan in hand is kept when its re-plan finds none, as before.
@@ -151,10 +152,3 @@ class CatchSelection:
         stretch a catch could be planned on (the next _APPROACH_HORIZON_S)."""
         times = t + self.catch.min_lead_s + np.linspace(0.0, _APPROACH_HORIZON_S, 41)
         return float(np.max(np.linalg.norm(prediction.position(times) - before.position(times), axis=1)))
-
-
-def _state_at(trajectory, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """(q, q̇) of a trajectory at t; at rest at its end after it."""
-    if t >= trajectory.end_time_s:
-        return trajectory.position(trajectory.end_time_s), np.zeros(7)
-    return trajectory.position(t), trajectory.velocity(t)

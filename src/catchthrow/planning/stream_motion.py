@@ -107,28 +107,22 @@ class ThrowPlannerByBall(ThrowPlanner):
     """The throw planner in force for the controller's current ball, set per
     ball (`use`): a stream that sorts its balls, or aims each throw where
     the landing correction says. Each planner is built for its aim point
-    before its ball's catch (a run-time target: planning/retarget.py)."""
+    before its ball's catch (a run-time target: planning/retarget.py), and
+    comes with its `speed_ratio()` (taken once, when the planner is made)."""
 
-    def __init__(self, first: ThrowPlanner):
-        self.current = first
-        self._ratios: dict[int, object] = {}
+    def __init__(self, first: ThrowPlanner, first_ratio):
+        self.use(first, first_ratio)
 
-    def use(self, planner: ThrowPlanner) -> None:
-        self.current = planner
-
-    def _ratio(self, planner: ThrowPlanner):
-        key = id(planner)
-        if key not in self._ratios:
-            self._ratios[key] = (planner, planner.speed_ratio())  # holds the planner: its id stays its own
-        return self._ratios[key][1]
+    def use(self, planner: ThrowPlanner, ratio) -> None:
+        self.current, self._ratio = planner, ratio
 
     def plan(self, t_c_s, q_c, qd_c, qdd_c):
         return self.current.plan(t_c_s, q_c, qd_c, qdd_c)
 
     def speed_ratio(self):
-        if self._ratio(self.current) is None:
+        if self._ratio is None:
             return None
-        return lambda q_c, qd_c: self._ratio(self.current)(q_c, qd_c)
+        return lambda q_c, qd_c: self._ratio(q_c, qd_c)
 
     def warm_up(self) -> None:
         self.current.warm_up()

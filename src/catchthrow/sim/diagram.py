@@ -142,7 +142,7 @@ def build_diagram(
             builder.Connect(plant.get_state_output_port(instance), ball_slot.GetInputPort(f"ball_state_{i}"))
         ball_state = ball_slot.GetOutputPort("ball_state")
     if air.active:
-        bodies = [plant.GetBodyByName(models.BALL_BODY, b).index() for b in station.balls]
+        bodies = [b.index() for b in station.ball_bodies]
         aero = builder.AddNamedSystem(
             "ball_aerodynamics",
             BallAerodynamicForce(model=air, ball_body_index=bodies[0] if len(bodies) == 1 else tuple(bodies)),
@@ -246,7 +246,7 @@ def build_diagram(
         tactile = builder.AddNamedSystem(
             "finger_tactile_sensor",
             FingerTactileSensor(
-                ball_body_index=tuple(plant.GetBodyByName(models.BALL_BODY, b).index() for b in station.balls),
+                ball_body_index=tuple(b.index() for b in station.ball_bodies),
                 finger_body_indices=[plant.GetBodyByName(name, station.wsg).index() for name in models.WSG_FINGER_LINKS],
                 base_m=scenario.base_position_m(),
                 noise_std_m=scenario.gripper.tactile_noise_std_m,

@@ -35,7 +35,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 
@@ -144,6 +143,7 @@ class _Ball:
     launch: Launch
     t_launch_s: float
     monitor: SimulationMonitor
+    handles: object  # the diagram's handles with this ball's slot as the station's ball (its monitor's)
     watching: bool = True
     t_on_s: float | None = None  # when the controller took this ball on (its launch, or the move from the last)
     t_off_s: float | None = None  # when it left it for the next
@@ -173,23 +173,16 @@ class _StreamDriver:
         k = len(self.balls)
         seed = self._settings.first_seed + k
         slot = k % self._slots
-        for other in self.balls:
-            if other.slot == slot and other.watching:  # cannot happen with ball_slots(); kept safe
-                other.watching = False
+        if any(other.slot == slot and other.watching for other in self.balls):  # ball_slots() rules it out
+            raise RuntimeError(f"ball {k}'s slot {slot} still holds a ball in play")
         launch = draw_launch(self._s, seed)
-        station = self._h.station
-        plant = station.plant
-        ctx = plant.GetMyMutableContextFromRoot(root)
-        body = plant.GetBodyByName("ball", station.balls[slot])
-        plant.SetFreeBodyPose(ctx, body, RigidTransform(launch.position_m))
-        plant.SetFreeBodySpatialVelocity(
-            ctx, body, SpatialVelocity(np.array(self._s.flight.spin_radps, float), launch.velocity_mps)
-        )
-        handles = dataclasses.replace(self._h, station=station.for_ball(slot))
+        handles = dataclasses.replace(self._h, station=self._h.station.for_ball(slot))
+        station = handles.station
+        station.launch_ball(station.plant.GetMyMutableContextFromRoot(root), launch, self._s.flight.spin_radps)
         monitor = SimulationMonitor(
             self._sim, handles, self._s, fsm_of=lambda r, k=k: self._fsm_of(r, k), clear_torque_log=False
         )
-        ball = _Ball(k, seed, slot, launch, self.launch_times_s[k], monitor)
+        ball = _Ball(k, seed, slot, launch, self.launch_times_s[k], monitor, handles)
         if k == 0:
             ball.t_on_s = ball.t_launch_s
             ball.learning = self._aims.turn_to(0, ball.t_launch_s)
@@ -277,9 +270,10 @@ class _StreamDriver:
                         )
                 elif t >= ball.t_launch_s + self._s.simulation.max_time_s - 1e-9:
                     ball.watching = False  # its trial's time is up, as a single trial's
-        if self._settings.return_motion == "ready" and not self._returning and self._controller_done(root, t):
+        done = self._controller_done(root, t)
+        if done and self._settings.return_motion == "ready" and not self._returning:
             self._return_to_ready(root, t)
-        if self.current + 1 < len(self.balls) and self._controller_done(root, t):
+        if done and self.current + 1 < len(self.balls):
             self._move_on(root, t)
         if len(self.balls) < self._settings.balls and t >= self.launch_times_s[len(self.balls)] - 1e-9:
             self.launch_next(root).monitor(root)  # its first look, at the launch instant
@@ -326,8 +320,8 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
     plant.SetVelocities(ctx, station.iiwa, np.zeros(7))
     half = scenario.gripper.preclose_width_m / 2
     plant.SetPositions(ctx, station.wsg, [half, half])
-    for i, instance in enumerate(station.balls):
-        plant.SetFreeBodyPose(ctx, plant.GetBodyByName("ball", instance), RigidTransform(parked_m(scenario, i)))
+    for i, body in enumerate(station.ball_bodies):
+        plant.SetFreeBodyPose(ctx, body, RigidTransform(parked_m(scenario, i)))
     ResetIntegratorFromFlags(simulator, "runge_kutta2", scenario.simulation.time_step_s)
     driver = _StreamDriver(simulator, handles, scenario, settings, design, aims)
     driver.launch_next(root)  # ball 0 at t = 0, before the first step, as a single trial's
@@ -348,9 +342,8 @@ def run_stream(scenario: Scenario, settings: StreamSettings, *, progress=None) -
     results = []
     for ball in driver.balls:
         fsm = ball.final_fsm if ball.final_fsm is not None else FsmState()
-        handles_k = dataclasses.replace(handles, station=station.for_ball(ball.slot))
         record, trace = monitored_record(
-            aims.judged(ball.index), ball.seed, ball.launch, fsm, ball.monitor, handles_k, root, error=None,
+            aims.judged(ball.index), ball.seed, ball.launch, fsm, ball.monitor, ball.handles, root, error=None,
             perception=ball.perception, arm_window_s=_arm_window(ball),
         )
         record, trace = in_ball_time(record, trace, ball.t_launch_s)

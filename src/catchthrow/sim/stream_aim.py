@@ -39,10 +39,11 @@ class StreamAims:
         self._sensor = sensor
         self.correction = LandingCorrection(base_m=tuple(scenario.base_position_m())) if learn else None
         self._judged = {}
-        self._planners: dict[tuple, ScenarioThrowPlanner] = {}
+        # aim → (its planner, that planner's speed_ratio() as first taken)
+        self._planners: dict[tuple, tuple[ScenarioThrowPlanner, object]] = {}
         self.throw_planner = None
         if self._sort_apart_m or learn:
-            self.throw_planner = ThrowPlannerByBall(self._planner_at(self.target_m(0)))
+            self.throw_planner = ThrowPlannerByBall(*self._planner_at(self.target_m(0)))
 
     def target_m(self, k: int) -> np.ndarray:
         return bin_target_m(self._s.base_position_m(), self._s.target_position_m(), self._sort_apart_m, k)
@@ -56,10 +57,11 @@ class StreamAims:
             self._judged[side] = aimed_at(self._s, self.target_m(k))
         return self._judged[side]
 
-    def _planner_at(self, aim_m) -> ScenarioThrowPlanner:
+    def _planner_at(self, aim_m) -> tuple[ScenarioThrowPlanner, object]:
         key = tuple(round(float(v), 12) for v in aim_m)
         if key not in self._planners:
-            self._planners[key] = ScenarioThrowPlanner(aimed_at(self._s, aim_m), self._design)
+            planner = ScenarioThrowPlanner(aimed_at(self._s, aim_m), self._design)
+            self._planners[key] = (planner, planner.speed_ratio())
         return self._planners[key]
 
     def turn_to(self, k: int, t_s: float) -> dict | None:
@@ -69,12 +71,12 @@ class StreamAims:
             return None
         target = self.target_m(k)
         if self.correction is None:
-            self.throw_planner.use(self._planner_at(target))
+            self.throw_planner.use(*self._planner_at(target))
             return None
         aim = self.correction.aim_for(target, t_s)
         if len(self._planners) > 8:  # one per ball while learning: keep the last few
             self._planners.pop(next(iter(self._planners)))
-        self.throw_planner.use(self._planner_at(aim))
+        self.throw_planner.use(*self._planner_at(aim))
         c = self.correction
         return {
             "ball": k, "t_aimed_s": float(t_s), "aim_m": [float(v) for v in aim],

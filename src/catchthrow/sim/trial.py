@@ -22,8 +22,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
@@ -124,8 +122,7 @@ def run_trial(
     g = scenario.gripper
     half = (g.preclose_width_m if scenario.simulation.fidelity == "dynamic" else g.open_width_m) / 2
     plant.SetPositions(ctx, station.wsg, [half, half])
-    plant.SetFreeBodyPose(ctx, station.ball_body, RigidTransform(launch.position_m))
-    plant.SetFreeBodySpatialVelocity(ctx, station.ball_body, SpatialVelocity(np.array(scenario.flight.spin_radps, float), launch.velocity_mps))
+    station.launch_ball(ctx, launch, scenario.flight.spin_radps)
 
     # RK2 integrates the free ball exactly (constant acceleration), so the
     # simulated flight IS eq. (11); with flight.drag or magnus it is second

@@ -37,6 +37,7 @@ from pydrake.geometry import (
     SceneGraph,
 )
 from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
     AddMultibodyPlantSceneGraph,
@@ -68,6 +69,20 @@ class Station:
     def balls(self) -> tuple[ModelInstanceIndex, ...]:
         """Every ball's model instance, the first (`ball`) first."""
         return (self.ball, *self.extra_balls)
+
+    @functools.cached_property
+    def ball_bodies(self) -> tuple:
+        """Every ball's body, in the order of `balls`."""
+        return tuple(self.plant.GetBodyByName(models.BALL_BODY, b) for b in self.balls)
+
+    def launch_ball(self, plant_context, launch, spin_radps) -> None:
+        """Give the ball (`ball`) the launcher's state: at `launch.position_m`,
+        flying at `launch.velocity_mps` with `spin_radps`. A trial's one write
+        into the plant after its start (a stream's, one per ball)."""
+        self.plant.SetFreeBodyPose(plant_context, self.ball_body, RigidTransform(launch.position_m))
+        self.plant.SetFreeBodySpatialVelocity(
+            plant_context, self.ball_body, SpatialVelocity(np.array(spin_radps, float), launch.velocity_mps)
+        )
 
     def for_ball(self, slot: int) -> "Station":
         """The same station with ball `slot` as its `ball` (what a monitor of that ball watches)."""
