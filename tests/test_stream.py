@@ -279,3 +279,32 @@ def test_a_learning_stream_aims_from_the_landing_sensors_reports_alone():
     along = (np.asarray(later["aim_m"]) - target)[:2] @ ((target - scenario.base_position_m())[:2] / np.hypot(
         *(target - scenario.base_position_m())[:2]))
     assert along == pytest.approx(-(1.33 - target[0]), abs=1e-9)
+
+
+def test_each_bin_of_a_sorting_stream_throws_with_a_design_made_for_it(monkeypatch):
+    """Bins known before the stream get their own designs (sim/stream_aim.py):
+    the planner for ball k is its bin's design, not the scenario's re-aimed."""
+    from catchthrow.config.targets import designed_at
+    from catchthrow.planning.design import load_design
+    from catchthrow.sim import stream_aim
+    from catchthrow.sim.stream_aim import StreamAims
+
+    scenario = load_scenario(scenario_text=DYNAMIC_GT)
+    bin_m = np.array([1.2, -0.3, 0.1])
+    assert np.allclose(designed_at(scenario, bin_m).design_target_position_m(), bin_m, atol=1e-12)
+    default = load_design(scenario)
+    asked = []
+
+    def design_for(s):
+        asked.append(s.design_target_position_m())
+        return default  # the shipped default's, standing in for a 3-minute design per bin
+
+    monkeypatch.setattr(stream_aim, "load_design", design_for)
+    aims = StreamAims(scenario, default, sort_apart_m=0.5, learn=False, sensor=None)
+    for k in range(4):
+        aims.turn_to(k, float(k))
+        planner = aims.throw_planner.current
+        assert np.allclose(planner.scenario.design_target_position_m(), aims.target_m(k), atol=1e-12)
+        assert not planner.scenario.target.throw_to_m  # its own design's target, not a re-aim
+        assert np.allclose(aims.judged(k).target_position_m(), aims.target_m(k), atol=1e-12)
+    assert len(asked) == 2 and abs(asked[0][1] - asked[1][1]) == pytest.approx(0.5)

@@ -1,8 +1,10 @@
 """The throw designs shipped with the package: for every named scenario its
 `uct` design (cubic) and its release library (none where no release state
 reaches the target: `paper_floor`); for `default` also the quintic design;
-and the design and library of examples/02's scenario of one's own
-(`side_target.yaml` here), so that the example starts at once; and the
+the design and library of examples/02's scenario of one's own
+(`side_target.yaml` here), so that the example starts at once; those of
+`default`'s two sorting bins 0.5 m apart (`catchthrow stream
+--sort_apart_m 0.5`: a design per bin, sim/stream_aim.py); and the
 target library of the default robot setup, for targets given at run time
 (`target_library_*.json`, planning/target_library.py).
 The JSON files here are the design cache's own files (`planning/design.py`),
@@ -23,8 +25,11 @@ import dataclasses as dc
 from pathlib import Path
 
 from catchthrow.config import Scenario, load_scenario, shipped_scenario_names
+from catchthrow.config.targets import designed_at, sorting_bins
 
 SHIPPED_DESIGNS_DIR = Path(__file__).resolve().parent
+# The sorting stream of docs/stream.md: two bins this far apart.
+SHIPPED_SORT_APART_M = 0.5
 
 
 @dc.dataclass(frozen=True)
@@ -43,4 +48,7 @@ def shipped_designs() -> list[ShippedDesign]:
     out.append(ShippedDesign("default quintic", quintic, with_library=False))
     example = load_scenario(scenario_text=(SHIPPED_DESIGNS_DIR / "side_target.yaml").read_text())
     out.append(ShippedDesign("side_target (examples/02)", example, with_library=True))
+    default = load_scenario(scenario_name="default")
+    for side, bin_m in zip(("left", "right"), sorting_bins(default, SHIPPED_SORT_APART_M), strict=True):
+        out.append(ShippedDesign(f"default, {side} sorting bin", designed_at(default, bin_m), with_library=True))
     return out

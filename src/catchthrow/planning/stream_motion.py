@@ -24,7 +24,6 @@ import numpy as np
 
 from catchthrow.planning.fsm import FsmState, Mode
 from catchthrow.planning.hermite import CubicHermiteTrajectory
-from catchthrow.planning.landing_correction import throw_frame
 from catchthrow.planning.throw_planner import ThrowPlanner
 from catchthrow.robot.limits import ACCELERATION_LIMIT_RADPS2, VELOCITY_LIMIT_RADPS
 
@@ -88,19 +87,6 @@ def approach_motion(
     qs.append(q_ready)
     qds.append(np.zeros(7))
     return CubicHermiteTrajectory(times, qs, qds)
-
-
-def bin_target_m(base_m, target_m, apart_m: float, ball: int) -> np.ndarray:
-    """Where ball `ball` goes when balls are sorted into two bins `apart_m`
-    apart, across the line from the base to `target_m` and centred on it,
-    in turn (ball 0 to the left bin, seen from the base); `target_m` itself
-    when `apart_m` is 0."""
-    target = np.asarray(target_m, float)
-    if not apart_m:
-        return target
-    across = throw_frame(np.asarray(base_m, float), target)[1]
-    side = 1.0 if ball % 2 == 0 else -1.0
-    return target + np.array([*(side * apart_m / 2 * across), 0.0])
 
 
 class ThrowPlannerByBall(ThrowPlanner):

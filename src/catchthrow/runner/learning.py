@@ -24,13 +24,12 @@ import json
 import numpy as np
 
 from catchthrow.config import Scenario
+from catchthrow.config.targets import aimed_at, bin_target_m
 from catchthrow.files import atomic_write
 from catchthrow.perception.landing_sensor import LandingSensor
 from catchthrow.planning.landing_correction import LandingCorrection, Observation
-from catchthrow.planning.stream_motion import bin_target_m
 from catchthrow.runner.jsonl import record_line
 from catchthrow.runner.rundir import RunDir, RunDirError
-from catchthrow.sim.stream_aim import aimed_at
 
 LEARNING_FILE = "learning.json"
 # The allowed ranges (the settings' own check and `catchthrow learn`'s flags): (low, high, unit).

@@ -22,7 +22,8 @@ def add_stream_parser(sub, *, scenario_flags, seed, scenario_of, output_path, ba
     p.add_argument("--return_motion", choices=RETURN_MOTIONS, default="direct",
                    help="direct: plan the next catch from the moving arm; ready: from rest at the ready posture")
     p.add_argument("--sort_apart_m", type=float, default=0.0,
-                   help="throw to two bins this far apart in turn, across the target line (default 0: one target)")
+                   help="throw to two bins this far apart in turn, across the target line, each with a throw "
+                        "design of its own (shipped for 0.5 on default; else computed once; default 0: one target)")
     p.add_argument("--learn", action="store_true",
                    help="aim each throw where the landing correction says, from a landing sensor's reports")
     p.add_argument("--seed", type=seed, default=300, help="the first ball's seed (ball k: seed + k; default 300)")
@@ -48,9 +49,14 @@ def add_stream_parser(sub, *, scenario_flags, seed, scenario_of, output_path, ba
 
 def stream_command(scenario, settings, out: Path) -> int:
     from catchthrow.runner.stream_run import run_stream_into
+    from catchthrow.sim.stream_aim import bins_to_design
 
     def progress(done: int, total: int) -> None:
         print(f"  {done}/{total} balls done", flush=True)
+
+    for bin_m in bins_to_design(scenario, settings.sort_apart_m):
+        where = ", ".join(f"{v:.2f}" for v in bin_m)
+        print(f"computing the throw design for the bin at ({where}) m: once, a few minutes; cached after", flush=True)
 
     run, s = run_stream_into(scenario, settings, out, progress=progress)
     print(

@@ -4,28 +4,46 @@ says (planning/landing_correction.py) from the landing sensor's reports of
 the balls before (perception/landing_sensor.py): the stream that learns
 from where its throws land, in one simulation.
 
+The bins are known before the stream, so each has a throw design of its
+own (`designed_at`: the scenario with its design target on the bin,
+computed once and cached like any scenario's design, about 3 minutes).
+Re-aiming the scenario's design at a bin instead (a run-time target) holds
+from the ready posture, but a stream catches from the moving arm, and the
+re-aimed library, turned ±11° at joint 1, has less margin there: measured
+in docs/stream.md.
+
 The aim of ball k is fixed when the controller turns to it, from the
-reports that have arrived by then on the stream's clock; its throw planner
-is the scenario's re-aimed there (a run-time target: planning/retarget.py,
-milliseconds, outside the transition). The correction reads the landing
-sensor alone: the sensor reports each landed ball's simulated landing with
-its stated noise and latency.
+reports that have arrived by then on the stream's clock; with learning its
+throw planner is the bin's (or the scenario's) design re-aimed there (a
+run-time target: planning/retarget.py, milliseconds, outside the
+transition). The correction reads the landing sensor alone: the sensor
+reports each landed ball's simulated landing with its stated noise and
+latency.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from catchthrow.config import Scenario, with_overrides
+from catchthrow.config import Scenario
+from catchthrow.config.targets import aimed_at, bin_target_m, designed_at, sorting_bins
 from catchthrow.perception.landing_sensor import LandingSensor
+from catchthrow.planning.design import cache_dir, cache_file_names, load_design, shipped_design_path
 from catchthrow.planning.landing_correction import LandingCorrection, Observation
-from catchthrow.planning.stream_motion import ThrowPlannerByBall, bin_target_m
+from catchthrow.planning.stream_motion import ThrowPlannerByBall
 from catchthrow.planning.throw_planner import ScenarioThrowPlanner
 
 
-def aimed_at(scenario: Scenario, point_m) -> Scenario:
-    """The scenario with its throw aimed at `point_m` (a run-time target, `target.throw_to_m`)."""
-    return with_overrides(scenario, target={"throw_to_m": [float(v) for v in point_m]})
+def has_design(scenario: Scenario) -> bool:
+    """Whether the scenario's design (and its library) is shipped or cached: no computation to wait for."""
+    return all(shipped_design_path(n) is not None or (cache_dir() / n).is_file() for n in cache_file_names(scenario))
+
+
+def bins_to_design(scenario: Scenario, sort_apart_m: float) -> list[np.ndarray]:
+    """The bins of a sorting stream whose designs it will compute (not yet shipped or cached)."""
+    if not sort_apart_m:
+        return []
+    return [b for b in sorting_bins(scenario, sort_apart_m) if not has_design(designed_at(scenario, b))]
 
 
 class StreamAims:
@@ -34,33 +52,47 @@ class StreamAims:
     scenario's own target unaided (the diagram's own planner then)."""
 
     def __init__(self, scenario: Scenario, design, *, sort_apart_m: float, learn: bool, sensor: LandingSensor):
-        self._s, self._design = scenario, design
+        self._s = scenario
         self._sort_apart_m = float(sort_apart_m)
         self._sensor = sensor
         self.correction = LandingCorrection(base_m=tuple(scenario.base_position_m())) if learn else None
-        self._judged = {}
-        # aim → (its planner, that planner's speed_ratio() as first taken)
+        # bin (0 or 1; None: the scenario's target) → (its designed scenario, its design)
+        self._bins: dict[int | None, tuple[Scenario, object]] = {None: (scenario, design)}
+        # (bin, aim) → (its planner, that planner's speed_ratio() as first taken)
         self._planners: dict[tuple, tuple[ScenarioThrowPlanner, object]] = {}
         self.throw_planner = None
+        if self._sort_apart_m:
+            for side in (0, 1):  # both bins' designs now, not in the middle of the stream
+                self._designed(side)
         if self._sort_apart_m or learn:
-            self.throw_planner = ThrowPlannerByBall(*self._planner_at(self.target_m(0)))
+            self.throw_planner = ThrowPlannerByBall(*self._planner_at(self._bin(0), self.target_m(0), reaim=learn))
 
     def target_m(self, k: int) -> np.ndarray:
         return bin_target_m(self._s.base_position_m(), self._s.target_position_m(), self._sort_apart_m, k)
 
+    def _bin(self, k: int) -> int | None:
+        return k % 2 if self._sort_apart_m else None
+
+    def _designed(self, side: int | None) -> tuple[Scenario, object]:
+        """The bin's scenario with its design target there, and its design (computed once, cached)."""
+        if side not in self._bins:
+            scenario = designed_at(self._s, self.target_m(side))
+            self._bins[side] = (scenario, load_design(scenario))
+        return self._bins[side]
+
     def judged(self, k: int) -> Scenario:
         """The scenario ball k's record is judged by: its own target's."""
-        if not self._sort_apart_m:
-            return self._s
-        side = k % 2
-        if side not in self._judged:
-            self._judged[side] = aimed_at(self._s, self.target_m(k))
-        return self._judged[side]
+        return self._designed(self._bin(k))[0]
 
-    def _planner_at(self, aim_m) -> tuple[ScenarioThrowPlanner, object]:
-        key = tuple(round(float(v), 12) for v in aim_m)
+    def _planner_at(self, side: int | None, aim_m, *, reaim: bool) -> tuple[ScenarioThrowPlanner, object]:
+        """The throw planner of the bin's design: its own (`aim_m` is the bin), or
+        with `reaim` re-aimed at `aim_m` (a run-time target: the landing correction's aims)."""
+        key = (side, reaim, *(round(float(v), 12) for v in aim_m))
         if key not in self._planners:
-            planner = ScenarioThrowPlanner(aimed_at(self._s, aim_m), self._design)
+            scenario, design = self._designed(side)
+            if reaim:
+                scenario = aimed_at(scenario, aim_m)
+            planner = ScenarioThrowPlanner(scenario, design)
             self._planners[key] = (planner, planner.speed_ratio())
         return self._planners[key]
 
@@ -71,12 +103,12 @@ class StreamAims:
             return None
         target = self.target_m(k)
         if self.correction is None:
-            self.throw_planner.use(*self._planner_at(target))
+            self.throw_planner.use(*self._planner_at(self._bin(k), target, reaim=False))
             return None
         aim = self.correction.aim_for(target, t_s)
         if len(self._planners) > 8:  # one per ball while learning: keep the last few
             self._planners.pop(next(iter(self._planners)))
-        self.throw_planner.use(*self._planner_at(aim))
+        self.throw_planner.use(*self._planner_at(self._bin(k), aim, reaim=True))
         c = self.correction
         return {
             "ball": k, "t_aimed_s": float(t_s), "aim_m": [float(v) for v in aim],
