@@ -308,3 +308,14 @@ def test_each_bin_of_a_sorting_stream_throws_with_a_design_made_for_it(monkeypat
         assert not planner.scenario.target.throw_to_m  # its own design's target, not a re-aim
         assert np.allclose(aims.judged(k).target_position_m(), aims.target_m(k), atol=1e-12)
     assert len(asked) == 2 and abs(asked[0][1] - asked[1][1]) == pytest.approx(0.5)
+
+
+def test_a_sorting_stream_says_which_bin_designs_it_must_compute():
+    """`default`'s bins 0.5 m apart are shipped: nothing to compute; other bins are named first."""
+    from catchthrow.sim.stream_aim import bins_to_design
+
+    scenario = load_scenario(scenario_text=DYNAMIC_GT)
+    assert bins_to_design(scenario, 0.5) == []
+    assert bins_to_design(scenario, 0.0) == []
+    wider = bins_to_design(scenario, 0.8)
+    assert [round(float(b[1]), 9) for b in wider] == [0.4, -0.4]
