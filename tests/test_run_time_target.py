@@ -12,6 +12,7 @@ import pytest
 
 from catchthrow.config import load_scenario, with_overrides
 from catchthrow.planning.design import design_key, load_design
+from catchthrow.planning.hermite import CubicHermiteTrajectory
 from catchthrow.planning.release import release_state
 from catchthrow.planning.retarget import retarget_release
 from catchthrow.planning.run_time_target import design_for_scenario
@@ -129,7 +130,7 @@ def test_a_committed_catch_prepares_its_release_and_the_next_replaces_it(online)
         assert len(planner.design.library) == base + 1
         thrown += isinstance(planner.plan(0.0, q, qd, np.zeros(7)), ThrowPlan)
     assert thrown >= 3
-    # The design target needs no preparation: nothing changes.
+    # At the design target a catch its library covers needs no preparation: nothing changes.
     plain = ScenarioThrowPlanner(scenario, design)
     plain.prepare(*states[0])
     assert plain.design is design
@@ -171,3 +172,73 @@ def test_the_fsm_prepares_once_per_catch_its_lead_before_the_intercept():
     for t in (lead, lead + 0.01, 0.44):
         state = fsm_mod.step(state, t, Seen(), settings, Recording())
     assert len(calls) == 1 and state.prepared_for_plan_s == 0.1
+
+
+def test_the_fsm_prepares_again_for_a_new_catch_plan_and_under_contact_for_the_confirmed_state():
+    """A re-plan moves the catch: the throw planner prepares for the plan in
+    force. Under contact the throw starts when the fingers' stall confirms the
+    grasp, DYNAMIC_CONFIRMATION_DELAY_S after the intercept on the
+    follow-through: that is the state prepared for."""
+    from catchthrow.planning import fsm as fsm_mod
+    from catchthrow.planning.catch import CatchPlan
+
+    calls = []
+
+    class Recording(ThrowPlanner):
+        def plan(self, *a):
+            raise AssertionError("not confirmed in this test")
+
+        def prepare(self, q_i, qd_i):
+            calls.append((np.asarray(q_i).copy(), np.asarray(qd_i).copy()))
+
+    # A catch motion through the intercept at 0.5 s and on past it.
+    motion = CubicHermiteTrajectory([0.0, 0.5, 0.7], [np.zeros(7), np.ones(7), 1.2 * np.ones(7)],
+                                    [np.zeros(7), np.ones(7), np.zeros(7)])
+    plans = [CatchPlan(t_plan_s=t_plan, t_intercept_s=0.5, q_intercept_rad=np.ones(7), qd_intercept_radps=np.ones(7),
+                       p_intercept_m=np.array([5.0, 5.0, 5.0]), trajectory=motion, peak_speed_ratio=0.5)
+             for t_plan in (0.05, 0.2)]
+    now = {"plan": plans[0]}
+
+    class Seen:
+        def catch_plan(self):
+            return now["plan"]
+
+        def arm_state(self):
+            return np.zeros(7), np.zeros(7)
+
+        def prediction(self):
+            return None
+
+    scenario = load_scenario(scenario_name="default", scenario_text="simulation: {fidelity: dynamic}")
+    settings = fsm_mod.FsmSettings.of_scenario(scenario, np.zeros(7))
+    state = fsm_mod.FsmState(mode=fsm_mod.Mode.PRE_GRASP)
+    state = fsm_mod.step(state, 0.15, Seen(), settings, Recording())
+    state = fsm_mod.step(state, 0.16, Seen(), settings, Recording())
+    now["plan"] = plans[1]
+    state = fsm_mod.step(state, 0.21, Seen(), settings, Recording())
+    assert len(calls) == 2 and state.prepared_for_plan_s == 0.2
+    t_c = 0.5 + fsm_mod.DYNAMIC_CONFIRMATION_DELAY_S
+    np.testing.assert_allclose(calls[-1][0], motion.position(t_c))
+    np.testing.assert_allclose(calls[-1][1], motion.velocity(t_c))
+    assert not np.allclose(calls[-1][0], plans[1].q_intercept_rad)
+
+
+def test_at_its_own_target_the_planner_prepares_only_for_a_catch_its_library_does_not_cover(online):
+    """A catch its library covers leaves the library as designed; one none of
+    its nearest entries suits (the design's first catch state turned 0.5 rad
+    at joint 1) gets a release of its own, which the throw at t_c uses."""
+    from catchthrow.planning import online_release
+
+    scenario, design = online
+    planner = ScenarioThrowPlanner(scenario, design)
+    q, qd = (np.asarray(x, float) for x in design.catch_states[0])
+    planner.prepare(q, qd)
+    assert planner.design.library.entries == design.library.entries
+    far = q + 0.5 * np.eye(7)[0]
+    assert online_release.library_choice(design.library, "cubic", far, qd, np.zeros(7)) is None
+    assert not isinstance(ScenarioThrowPlanner(scenario, design).plan(0.0, far, qd, np.zeros(7)), ThrowPlan)
+    planner.prepare(far, qd)
+    assert len(planner.design.library) == len(design.library) + 1
+    assert isinstance(planner.plan(0.0, far, qd, np.zeros(7)), ThrowPlan)
+    planner.prepare(q, qd)  # the next catch: the last one's release is gone
+    assert planner.design.library.entries == design.library.entries

@@ -244,11 +244,17 @@ def _pre_grasp(fsm: FsmState, t: float, observed: Observations, settings: FsmSet
     if isinstance(plan, NoCatch):
         return fsm.fail(t, plan.reason, plan.message)
     if (
-        isinstance(plan, CatchPlan) and fsm.prepared_for_plan_s is None
+        isinstance(plan, CatchPlan) and fsm.prepared_for_plan_s != plan.t_plan_s
         and t >= plan.t_intercept_s - PREPARE_LEAD_S - 1e-9
     ):
-        # The planned catch state, once per trial, early enough that the work is done before t_c.
-        throw_planner.prepare(plan.q_intercept_rad, plan.qd_intercept_radps)
+        # The state the throw will start from, for each catch plan in force from PREPARE_LEAD_S
+        # before its intercept (a re-plan moves the catch): the intercept, or under contact the
+        # follow-through when the fingers' stall confirms the grasp.
+        if settings.dynamic:
+            t_c = plan.t_intercept_s + DYNAMIC_CONFIRMATION_DELAY_S
+            throw_planner.prepare(plan.trajectory.position(t_c), plan.trajectory.velocity(t_c))
+        else:
+            throw_planner.prepare(plan.q_intercept_rad, plan.qd_intercept_radps)
         fsm = replace(fsm, prepared_for_plan_s=plan.t_plan_s)
     q, qd = observed.arm_state()
     p_c = kinematics.point_position(q) + settings.base_m

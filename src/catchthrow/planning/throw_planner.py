@@ -82,12 +82,15 @@ class ScenarioThrowPlanner(ThrowPlanner):
     def __init__(self, scenario, design: ThrowDesign, *, prepares: bool = True):
         self.scenario = scenario
         self.design = design_for_scenario(design, scenario)
-        # A run-time target's Level 3 library, to which `prepare` adds one entry per catch.
-        self._run_time_library = self.design.library if scenario.target.throw_to_m else None
-        self._prepares = prepares and self._run_time_library is not None and scenario.throw.planner in LEVEL3_PLANNERS
+        # The Level 3 library as designed (or re-aimed), to which `prepare` adds one entry per catch.
+        self._base_library = self.design.library
+        # A run-time target's library was not built for this launcher's catches: an entry for every
+        # catch. At the design's own target, only for a catch none of its nearest entries suits.
+        self._every_catch = bool(scenario.target.throw_to_m)
+        self._prepares = prepares and self._base_library is not None and scenario.throw.planner in LEVEL3_PLANNERS
         # Under contact, a prepared release whose hand would meet its ball is not offered (the next release time is tried).
         dynamic = scenario.simulation.fidelity == "dynamic"
-        self._clears = entry_clears_for(scenario, self._run_time_library.tail_s) if self._prepares and dynamic else None
+        self._clears = entry_clears_for(scenario, self._base_library.tail_s) if self._prepares and dynamic else None
 
     def plan(self, t_c_s, q_c, qd_c, qdd_c) -> ThrowPlan | ThrowRejected:
         return plan_throw(self.scenario, self.design, t_c_s, q_c, qd_c, qdd_c)
@@ -103,18 +106,28 @@ class ScenarioThrowPlanner(ThrowPlanner):
         return plan_throw(library_only, self.design, t_s, q, qd, qdd)
 
     def prepare(self, q_i, qd_i) -> None:
-        """For a target given at run time, whose library was not built for
-        this launcher's catches: a release for the planned catch state, added
-        to the run-time library for t_c. The release library's min-max
-        problem for that one state (planning.release_design.ReleaseProblem),
-        warm-started from the nearest entry, at PREPARE_RELEASE_OFFSETS_S in
-        turn until one is within THROW_SPEED_FRACTION: at most two solves,
-        bounded by their iterations (the release time is then shortened at
-        t_c, as for any entry). It replaces the previous catch's, so a trial
-        never sees another's."""
+        """A release for the planned catch state, added to the library for
+        t_c: for a target given at run time (whose library was not built for
+        this launcher's catches) at every catch; at the design's own target
+        when none of the library's nearest entries suits the planned state
+        (a catch the design's selector would not have made: the contact
+        fidelity's squarer palm, a stream's moving arm). The
+        release library's min-max problem for that one state
+        (planning.release_design.ReleaseProblem), warm-started from the
+        nearest entry, at PREPARE_RELEASE_OFFSETS_S in turn until one is
+        within THROW_SPEED_FRACTION: at most two solves, bounded by their
+        iterations (the release time is then shortened at t_c, as for any
+        entry). It replaces the previous catch's, so a trial never sees
+        another's."""
         if not self._prepares:
             return
-        library, sc = self._run_time_library, self.scenario
+        library, sc = self._base_library, self.scenario
+        if self.design.library is not library:  # the last catch's release goes
+            self.design = dc.replace(self.design, library=library)
+        if not self._every_catch and online_release.library_choice(
+            library, sc.throw.order, np.asarray(q_i, float), np.asarray(qd_i, float), np.zeros(7)
+        ) is not None:
+            return
         nearest = library.nearest(q_i, qd_i, 1)[0]
         state = (np.asarray(q_i, float), np.asarray(qd_i, float))
         entry = None
