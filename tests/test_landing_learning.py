@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from catchthrow.config import load_scenario
+from catchthrow.config.targets import throw_frame
 from catchthrow.perception.landing_sensor import LandingMeasurement, LandingSensor
-from catchthrow.planning.landing_correction import LandingCorrection, Observation, throw_frame
+from catchthrow.planning.landing_correction import LandingCorrection, Observation
 from catchthrow.runner.learning import LearningSettings, run_learning
 from catchthrow.runner.rundir import RunDir
 

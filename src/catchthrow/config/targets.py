@@ -1,7 +1,8 @@
 """Targets a scenario can be given besides its own: a run-time target
 (`aimed_at`: the design re-aimed, planning/retarget.py), a target with a
-design of its own (`designed_at`), and the two bins of a sorting stream.
-Scenario to scenario, no planning."""
+design of its own (`designed_at`), the two bins of a sorting stream, and
+the throw's own horizontal frame (along the line from the base to an aim
+point, and across it). Geometry and scenario to scenario, no planning."""
 
 from __future__ import annotations
 
@@ -30,6 +31,15 @@ def designed_at(scenario: Scenario, point_m) -> Scenario:
     })
 
 
+def throw_frame(base_m, aim_m) -> np.ndarray:
+    """Rows: the horizontal unit vector from the base to the aim point, and
+    the one across it (to its left)."""
+    d = np.asarray(aim_m, float)[:2] - np.asarray(base_m, float)[:2]
+    n = float(np.hypot(*d))
+    along = d / n if n > 1e-9 else np.array([1.0, 0.0])
+    return np.array([along, [-along[1], along[0]]])
+
+
 def bin_target_m(base_m, target_m, apart_m: float, ball: int) -> np.ndarray:
     """Where ball `ball` goes when balls are sorted into two bins `apart_m`
     apart, across the line from the base to `target_m` and centred on it,
@@ -38,10 +48,7 @@ def bin_target_m(base_m, target_m, apart_m: float, ball: int) -> np.ndarray:
     target = np.asarray(target_m, float)
     if not apart_m:
         return target
-    d = target[:2] - np.asarray(base_m, float)[:2]
-    n = float(np.hypot(*d))
-    along = d / n if n > 1e-9 else np.array([1.0, 0.0])
-    across = np.array([-along[1], along[0]])  # to the left of the line, seen from the base
+    across = throw_frame(base_m, target)[1]
     side = 1.0 if ball % 2 == 0 else -1.0
     return target + np.array([*(side * apart_m / 2 * across), 0.0])
 

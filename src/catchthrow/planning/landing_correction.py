@@ -28,17 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from catchthrow.config.targets import throw_frame
+
 # The allowed range of `gain_floor` (the correction's own check and `catchthrow learn`'s flag).
 GAIN_FLOOR_RANGE = (0.0, 1.0)
-
-
-def throw_frame(base_m, aim_m) -> np.ndarray:
-    """Rows: the horizontal unit vector from the base to the aim point, and
-    the one across it (to its left)."""
-    d = np.asarray(aim_m, float)[:2] - np.asarray(base_m, float)[:2]
-    n = float(np.hypot(*d))
-    along = d / n if n > 1e-9 else np.array([1.0, 0.0])
-    return np.array([along, [-along[1], along[0]]])
 
 
 @dataclass(frozen=True)

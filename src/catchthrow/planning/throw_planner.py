@@ -124,12 +124,12 @@ class ScenarioThrowPlanner(ThrowPlanner):
         library, sc = self._base_library, self.scenario
         if self.design.library is not library:  # the last catch's release goes
             self.design = dc.replace(self.design, library=library)
-        if not self._every_catch and online_release.library_choice(
-            library, sc.throw.order, np.asarray(q_i, float), np.asarray(qd_i, float), np.zeros(7)
-        ) is not None:
-            return
-        nearest = library.nearest(q_i, qd_i, 1)[0]
         state = (np.asarray(q_i, float), np.asarray(qd_i, float))
+        if not self._every_catch and online_release.library_choice(
+            library, sc.throw.order, *state, np.zeros(7)
+        ) is not None:
+            return  # a catch the library covers
+        nearest = library.nearest(q_i, qd_i, 1)[0]
         entry = None
         for offset in PREPARE_RELEASE_OFFSETS_S:
             problem = ReleaseProblem(

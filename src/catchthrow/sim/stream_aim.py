@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from catchthrow.config import Scenario
+from catchthrow.config import LEVEL3_PLANNERS, Scenario
 from catchthrow.config.targets import aimed_at, bin_target_m, designed_at, sorting_bins
 from catchthrow.perception.landing_sensor import LandingSensor
 from catchthrow.planning.design import cache_dir, cache_file_names, load_design, shipped_design_path
@@ -35,8 +35,12 @@ from catchthrow.planning.throw_planner import ScenarioThrowPlanner
 
 
 def has_design(scenario: Scenario) -> bool:
-    """Whether the scenario's design (and its library) is shipped or cached: no computation to wait for."""
-    return all(shipped_design_path(n) is not None or (cache_dir() / n).is_file() for n in cache_file_names(scenario))
+    """Whether what `load_design` reads for the scenario (its design, and its
+    release library for a Level 3 planner) is shipped or cached: no
+    computation to wait for."""
+    design_name, library_name = cache_file_names(scenario)
+    names = [design_name, library_name] if scenario.throw.planner in LEVEL3_PLANNERS else [design_name]
+    return all(shipped_design_path(n) is not None or (cache_dir() / n).is_file() for n in names)
 
 
 def bins_to_design(scenario: Scenario, sort_apart_m: float) -> list[np.ndarray]:
