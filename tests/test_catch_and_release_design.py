@@ -81,13 +81,21 @@ def test_throw_bounds_are_the_sampled_throws_exactly():
     G, h = _throw_bounds_affine(states, 0.45, 0.6, tau)
     x = np.concatenate([rng.normal(size=7) * 0.5, rng.normal(size=7) * 0.5, [0.7]])
     lim = POSITION_LIMIT_RAD
-    direct = []
+    direct = []  # per state: the margins of every sampled limit
     for q_c, qd_c in states:
         tr = throw_trajectory(CubicHermiteTrajectory, 0, q_c, qd_c, x[:7], x[7:14] * VELOCITY_LIMIT_RADPS, 0.45, 0.6)
         V, P = tr.velocity(tau) / VELOCITY_LIMIT_RADPS, tr.position(tau) / lim
+        rows = []
         for j in range(7):
-            direct += [x[14] - V[:, j], x[14] + V[:, j], 1 - P[:, j], 1 + P[:, j]]
-    np.testing.assert_allclose(G @ x + h, np.concatenate(direct), atol=1e-12)
+            rows += [x[14] - V[:, j], x[14] + V[:, j], 1 - P[:, j], 1 + P[:, j]]
+        direct.append(np.concatenate(rows))
+    # One row per sampled limit, the tightest of the states': G x + h ≥ 0 exactly where every throw is within.
+    assert G.shape == (len(direct[0]), 15)
+    np.testing.assert_allclose(G @ x + h, np.min(direct, axis=0), atol=1e-12)
+    for k, state in enumerate(states):
+        G_k, h_k = _throw_bounds_affine([state], 0.45, 0.6, tau)
+        np.testing.assert_array_equal(G_k, G)
+        np.testing.assert_allclose(G_k @ x + h_k, direct[k], atol=1e-12)
 
 
 def test_fixed_release_drops_a_catch_state_no_release_suits_and_serves_the_rest():

@@ -44,7 +44,11 @@ def _throw_bounds_affine(
     A Hermite is linear in its knot values, so a throw's velocity and
     position at a fixed time are affine in (q_r, q̇_r) (q_f = q_r + q̇_r
     tail/2 is linear too), joint by joint with the same coefficients: the
-    constraints are linear, and their Jacobian is constant.
+    constraints are linear, and their Jacobian is constant. A catch state
+    enters only the offset: each row's G is the same for every state, so
+    the rows of all the states together are one row per sample with the
+    least offset of any state, the same set of x (and for N states N times
+    fewer rows for SLSQP's subproblem to carry).
     """
     z, one = np.zeros(7), np.ones(7)
 
@@ -56,31 +60,36 @@ def _throw_bounds_affine(
     v_u, p_u, a_u = (a[:, 0] for a in sampled(z, z, z, one))  # d/dq̇_r,j
     lim_q = POSITION_LIMIT_RAD  # what the trial checks; q_r itself keeps the margin (bounds)
     n_tau = len(tau)
-    rows_G, rows_h = [], []
-    for q_c, qd_c in catch_states:
+    rows_G = []
+    for j in range(7):
+        # velocity / rated as a function of x
+        gv = np.zeros((n_tau, 15))
+        gv[:, j] = v_q / VELOCITY_LIMIT_RADPS[j]
+        gv[:, 7 + j] = v_u  # q̇_r,j = u_j q̇max_j, divided by q̇max_j again
+        gp = np.zeros((n_tau, 15))
+        gp[:, j] = p_q / lim_q[j]
+        gp[:, 7 + j] = p_u * VELOCITY_LIMIT_RADPS[j] / lim_q[j]
+        s_col = np.zeros((n_tau, 15))
+        s_col[:, 14] = 1.0
+        rows_G += [s_col - gv, s_col + gv, -gp, gp]
+        if acceleration_scale is not None:
+            ga = np.zeros((n_tau, 15))
+            ga[:, j] = a_q * acceleration_scale[j]
+            ga[:, 7 + j] = a_u * VELOCITY_LIMIT_RADPS[j] * acceleration_scale[j]
+            rows_G += [s_col - ga, s_col + ga]
+
+    def offsets(q_c, qd_c):
         v0, p0, a0 = sampled(q_c, qd_c, z, z)
+        rows_h = []
         for j in range(7):
-            # velocity / rated as a function of x
-            gv = np.zeros((n_tau, 15))
-            gv[:, j] = v_q / VELOCITY_LIMIT_RADPS[j]
-            gv[:, 7 + j] = v_u  # q̇_r,j = u_j q̇max_j, divided by q̇max_j again
-            hv = v0[:, j] / VELOCITY_LIMIT_RADPS[j]
-            gp = np.zeros((n_tau, 15))
-            gp[:, j] = p_q / lim_q[j]
-            gp[:, 7 + j] = p_u * VELOCITY_LIMIT_RADPS[j] / lim_q[j]
-            hp = p0[:, j] / lim_q[j]
-            s_col = np.zeros((n_tau, 15))
-            s_col[:, 14] = 1.0
-            rows_G += [s_col - gv, s_col + gv, -gp, gp]
+            hv, hp = v0[:, j] / VELOCITY_LIMIT_RADPS[j], p0[:, j] / lim_q[j]
             rows_h += [-hv, hv, 1 - hp, 1 + hp]
             if acceleration_scale is not None:
-                ga = np.zeros((n_tau, 15))
-                ga[:, j] = a_q * acceleration_scale[j]
-                ga[:, 7 + j] = a_u * VELOCITY_LIMIT_RADPS[j] * acceleration_scale[j]
                 ha = a0[:, j] * acceleration_scale[j]
-                rows_G += [s_col - ga, s_col + ga]
                 rows_h += [-ha, ha]
-    return np.vstack(rows_G), np.concatenate(rows_h)
+        return np.concatenate(rows_h)
+
+    return np.vstack(rows_G), np.min([offsets(q_c, qd_c) for q_c, qd_c in catch_states], axis=0)
 
 
 def throw_speed_ratios(q_r, qd_r, catch_states, release_offset_s, final_offset_s) -> np.ndarray:
