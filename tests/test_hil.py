@@ -114,8 +114,9 @@ def test_a_short_hil_run_goes_through_two_processes_over_udpm(tmp_path):
     assert any(r.caught for r in records) or all(late) or starved, ([r.failure for r in records], late, plan_sim_s)
     if starved:
         assert all(r.failure is not None and r.failure.reason.value == "perception_latency" for r in records)
-        warnings.warn(f"the HIL catch planner was starved ({plan_sim_s} s of flight a plan): no catch asked for",
-                      stacklevel=2)
+        cpu_ms = [(h["controller"]["catch_plan_cpu_ms_p50"], h["controller"]["catch_plan_cpu_ms_max"]) for h in hil]
+        warnings.warn(f"the HIL catch planner was starved ({plan_sim_s} s of flight a plan, {cpu_ms} ms of its CPU, p50 and max): "
+                      "no catch asked for", stacklevel=2)
     summary = json.loads((out / "hil_summary.json").read_text())
     assert 0.0 < summary["realtime_rate_achieved"] <= 1.2 * rate
     report = subprocess.run([sys.executable, "-m", "catchthrow", "report", str(out)], capture_output=True, text=True,

@@ -65,9 +65,10 @@ def _serve(scenario_yaml: str, conn) -> None:
         if request is None:
             return
         tag, state, prediction, t_s, trial_seed = request
-        wall0 = time.perf_counter()
+        wall0, cpu0 = time.perf_counter(), time.process_time()
         new = selection.update(state, prediction, t_s, trial_seed)
-        conn.send((tag, None if new is state else new, time.perf_counter() - wall0))
+        # Wall and CPU time: a plan that waited for a core differs from one that had more to do.
+        conn.send((tag, None if new is state else new, time.perf_counter() - wall0, time.process_time() - cpu0))
 
 
 WARM_UP_PLANS = 3
@@ -128,15 +129,16 @@ class CatchPlanningProcess:
         self.in_flight = (self._next_tag, t_s, time.perf_counter())
 
     def poll(self):
-        """(tag, t_s, new state or None when unchanged, compute s, wall s) of a finished request, else None."""
+        """(tag, t_s, new state or None when unchanged, compute s, its CPU s, wall s submitted to
+        answered) of a finished request, else None."""
         if self.in_flight is None or not self._conn.poll():
             return None
-        tag, new, compute_s = self._conn.recv()
+        tag, new, compute_s, cpu_s = self._conn.recv()
         sent_tag, t_s, wall0 = self.in_flight
         self.in_flight = None
         if tag != sent_tag:
             return None
-        return tag, t_s, new, compute_s, time.perf_counter() - wall0
+        return tag, t_s, new, compute_s, cpu_s, time.perf_counter() - wall0
 
     def forget(self) -> None:
         """Drop the answer to the request in flight (a new trial): it is read and thrown away."""

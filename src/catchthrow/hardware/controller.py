@@ -83,6 +83,7 @@ class _Trial:
     late_plans: int = 0
     plans: int = 0
     plan_wall_s: list = field(default_factory=list)
+    plan_cpu_s: list = field(default_factory=list)  # the planner's CPU time for each
     missed_statuses: int = 0
     move: Move | None = None
     section_ms: list = field(default_factory=list)
@@ -268,8 +269,9 @@ class HardwareController:
     def _catch_planning(self, trial: _Trial, t: float) -> None:
         done = self.planning.poll()
         if done is not None:
-            _, t_plan, new, compute_s, wall_s = done
+            _, t_plan, new, compute_s, cpu_s, wall_s = done
             trial.plan_wall_s.append(wall_s)
+            trial.plan_cpu_s.append(cpu_s)
             self._plan_wall_s.append(wall_s)
             if new is not None:
                 plan = new.plan
@@ -335,6 +337,10 @@ class HardwareController:
             "catch_plans": trial.plans,
             "late_catch_plans": trial.late_plans,
             "catch_plan_wall_ms_p50": float(np.median(trial.plan_wall_s) * 1e3) if trial.plan_wall_s else None,
+            "catch_plan_wall_ms_max": float(np.max(trial.plan_wall_s) * 1e3) if trial.plan_wall_s else None,
+            # The planner's own CPU time: against the wall time, whether a plan waited for a core.
+            "catch_plan_cpu_ms_p50": float(np.median(trial.plan_cpu_s) * 1e3) if trial.plan_cpu_s else None,
+            "catch_plan_cpu_ms_max": float(np.max(trial.plan_cpu_s) * 1e3) if trial.plan_cpu_s else None,
             "wsg_schedule": self.wsg_schedule,
             "release_lead_s": self.release_lead_s,
             "realtime_scheduling": getattr(self, "realtime_scheduling", False),
