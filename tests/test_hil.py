@@ -103,10 +103,12 @@ def test_a_short_hil_run_goes_through_two_processes_over_udpm(tmp_path):
         moved.append(float(np.max(np.abs(trace["q_rad"] - trace["q_rad"][0]))))
     # The controller drove the arm to the ball, and caught it through the seam (in-process both land).
     # How often it does here depends on the load beside the test (docs/hardware.md measures it): a
-    # plan costs the flight its wall time at the station's rate, about 20 ms (5 ms simulated) on
-    # an idle or a two-process-busy machine; beside a full suite it has taken 0.8-2 s, 0.2-0.5 s of
-    # a 0.5 s flight, and then no intercept is left within rated speed. A trial may miss only when
-    # the controller says so: a catch plan it had to drop as late, or plans that slow.
+    # request costs the flight its wall time at the station's rate. On an idle or a two-process-busy
+    # machine the median request takes one status period (19.8 ms of wall, 5 ms simulated: most
+    # re-plans change nothing) and a trial's first plan 0.2-0.26 s; beside a full suite the median
+    # has been 0.8-2 s, 0.2-0.5 s of a 0.5 s flight, and then no intercept is left within rated
+    # speed. A trial may miss only when the controller says so: a catch plan it had to drop as late,
+    # or requests that slow.
     late = [h["controller"]["late_catch_plans"] for h in hil]
     plan_sim_s = [h["controller"]["catch_plan_wall_ms_p50"] / 1e3 * rate for h in hil]
     starved = all(s > PLAN_FLIGHT_SHARE_S for s in plan_sim_s)
