@@ -56,7 +56,7 @@ def stream_command(scenario, settings, out: Path) -> int:
 
     for bin_m in bins_to_design(scenario, settings.sort_apart_m):
         where = ", ".join(f"{v:.2f}" for v in bin_m)
-        print(f"computing the throw design for the bin at ({where}) m: once, a few minutes; cached after", flush=True)
+        print(f"computing the throw design for the bin at ({where}) m: once, a minute or two; cached after", flush=True)
 
     run, s = run_stream_into(scenario, settings, out, progress=progress)
     print(

@@ -6,7 +6,7 @@ from where its throws land, in one simulation.
 
 The bins are known before the stream, so each has a throw design of its
 own (`designed_at`: the scenario with its design target on the bin,
-computed once and cached like any scenario's design, about 3 minutes).
+computed once and cached like any scenario's design, 1–2 minutes).
 Re-aiming the scenario's design at a bin instead (a run-time target) holds
 from the ready posture, but a stream catches from the moving arm, and the
 re-aimed library, turned ±11° at joint 1, has less margin there: measured
