@@ -110,7 +110,8 @@ def test_a_short_hil_run_goes_through_two_processes_over_udpm(tmp_path):
     # speed. A trial may miss only when the controller says so: a catch plan it had to drop as late,
     # or requests that slow.
     late = [h["controller"]["late_catch_plans"] for h in hil]
-    plan_sim_s = [h["controller"]["catch_plan_wall_ms_p50"] / 1e3 * rate for h in hil]
+    # No answer in the trial (None) is not taken as starved: then the arm must have moved.
+    plan_sim_s = [(h["controller"]["catch_plan_wall_ms_p50"] or 0.0) / 1e3 * rate for h in hil]
     starved = all(s > PLAN_FLIGHT_SHARE_S for s in plan_sim_s)
     assert max(moved) > 0.2 or starved, (moved, plan_sim_s)
     assert any(r.caught for r in records) or all(late) or starved, ([r.failure for r in records], late, plan_sim_s)
